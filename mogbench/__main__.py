@@ -1,0 +1,3 @@
+from mogbench.cli.main import main
+
+raise SystemExit(main())

@@ -1,0 +1,44 @@
+"""``mogbench bench KIND``: speed benchmarks that print figures.
+
+Each kind is a module exposing ``add_arguments(parser)`` and
+``run_bench(args) -> dict``; the dict is printed as JSON with ``--json``,
+otherwise as aligned lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+
+HELP = "measure speed: planning, sim, harness"
+
+KINDS = {
+    "planning": "mogbench.planning.bench",
+    "sim": "mogbench.backends.mujoco.bench",
+    "harness": "mogbench.harness.bench",
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="kind", metavar="KIND", required=True)
+    for kind, modname in KINDS.items():
+        p = sub.add_parser(kind, help=f"benchmark {kind}")
+        p.add_argument("--json", action="store_true", help="print the figures as JSON")
+        p.set_defaults(_bench_module=modname)
+        try:
+            importlib.import_module(modname).add_arguments(p)
+        except ModuleNotFoundError:
+            pass
+
+
+def run(args: argparse.Namespace) -> int:
+    mod = importlib.import_module(args._bench_module)
+    figures = mod.run_bench(args)
+    if args.json:
+        print(json.dumps(figures, indent=1))
+    else:
+        width = max(len(k) for k in figures)
+        for k, v in figures.items():
+            print(f"{k:<{width}}  {v}")
+    return 0

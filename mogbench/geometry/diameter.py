@@ -1,0 +1,105 @@
+"""The minimum final grasp diameter d*_f of one object (paper Sec. V-B).
+
+The paper samples N_s contact points per edge, forms all contact pairs, keeps
+the pairs whose connecting line lies inside both friction cones (half-angle
+atan mu) and takes the smallest "diameter". It leaves open what the normal at
+a vertex is and what the diameter of a pair is. For a *parallel-jaw* gripper
+both follow from the pads being flat plates:
+
+* A pad touches the polygon where the polygon is extreme along the closing
+  axis n: at a vertex, or along a whole edge that lies flush with the pad.
+  Either way the contact normal is the pad normal, +-n, so both friction
+  cones are centred on the closing axis. A contact in the interior of an
+  edge is only possible when that edge is flush (n is its normal); a vertex
+  contact takes any n in the vertex's normal cone.
+* The diameter of a grasp is the distance between the pads when they stop,
+  i.e. the polygon's width along n, w(n) -- not the length |pq| of the
+  contact pair, which overstates it whenever the pair is not aligned with n.
+* The grasp along n is an equilibrium iff some contact p on the one support
+  set and q on the other have a connecting line within atan(mu) of n, i.e.
+  their offset along the jaw is at most mu * w(n).
+
+So d*_f = min over closing axes n of w(n) subject to that condition. The
+minimum is attained either with an edge flush to a pad (an edge normal) or at
+the edge of a vertex pair's friction cone (n at +-atan(mu) from the line
+through the two vertices), because between those breakpoints w(n) is a
+positive, concave sinusoid. The paper's sampled contact pairs supply the
+candidate axes: each pair (p, q) proposes the axes at 0 and +-atan(mu) from
+pq, and every edge proposes its normal. Each candidate is then checked
+exactly against the polygon's true support sets. Since the edge endpoints
+(the vertices) are always among the samples, every breakpoint is proposed
+and the result is the exact minimum over the continuum of contacts for any
+n_samples >= 2; more samples propose more (never better) axes. In particular
+the frictionless antipodal grasps of Agboh et al. (ISRR 2022) -- parallel
+edges, and a vertex whose foot falls on the opposite edge -- have zero jaw
+offset and are admitted at mu = 0.01, which a literal 5-point sampling of the
+contacts on the edge would miss.
+
+Properties (tested): d*_f >= the minimum width; non-increasing in mu;
+invariant under rotation, translation, reversal and a change of starting
+vertex; at most the polygon's diameter (the farthest vertex pair is always
+an equilibrium), hence finite for every mu >= 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mogbench.errors import PlanningError
+from mogbench.geometry.polygon import as_ccw_convex, edge_normals
+
+
+def contact_samples(v: np.ndarray, n_samples: int) -> np.ndarray:
+    """N_s points per edge, endpoints included, without duplicated vertices."""
+    t = np.linspace(0.0, 1.0, n_samples)[:-1]
+    e = np.roll(v, -1, axis=0) - v
+    return (v[:, None, :] + t[None, :, None] * e[:, None, :]).reshape(-1, 2)
+
+
+def candidate_axes(v: np.ndarray, mu: float, n_samples: int) -> np.ndarray:
+    """Closing axes (unit vectors) at which the minimum can be attained."""
+    p = contact_samples(v, n_samples)
+    i, j = np.triu_indices(len(p), k=1)
+    d = p[j] - p[i]
+    phi = np.arctan2(d[:, 1], d[:, 0])
+    alpha = math.atan(mu)
+    angles = np.concatenate([phi, phi + alpha, phi - alpha])
+    axes = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return np.concatenate([edge_normals(v), axes])
+
+
+def equilibrium_widths(v: np.ndarray, axes: np.ndarray, mu: float) -> np.ndarray:
+    """Width of the polygon along each axis, or +inf where the parallel-jaw
+    grasp along that axis is not a frictional equilibrium."""
+    s = axes @ v.T  # (m, n) coordinate along the closing axis
+    t = np.stack([-axes[:, 1], axes[:, 0]], axis=1) @ v.T  # along the jaw
+    scale = float(np.ptp(v, axis=0).max())
+    tol = 1e-9 * scale
+    s_min, s_max = s.min(axis=1, keepdims=True), s.max(axis=1, keepdims=True)
+    width = (s_max - s_min)[:, 0]
+    on_a = s <= s_min + tol
+    on_b = s >= s_max - tol
+    inf = np.inf
+    a_lo, a_hi = np.where(on_a, t, inf).min(1), np.where(on_a, t, -inf).max(1)
+    b_lo, b_hi = np.where(on_b, t, inf).min(1), np.where(on_b, t, -inf).max(1)
+    gap = np.maximum(0.0, np.maximum(b_lo - a_hi, a_lo - b_hi))
+    ok = gap <= mu * width * (1 + 1e-9) + tol
+    return np.where(ok, width, inf)
+
+
+def min_final_diameter(vertices: np.ndarray, mu: float, n_samples: int = 5) -> float:
+    """Minimum final diameter d*_f [m] of a convex polygon grasped by a
+    parallel-jaw gripper under Coulomb friction mu (see module docstring).
+
+    ``vertices``: (n, 2) array in metres, either orientation, any start.
+    """
+    if not (isinstance(mu, (int, float, np.floating)) and math.isfinite(mu) and mu >= 0):
+        raise PlanningError(f"friction coefficient mu must be a finite number >= 0, got {mu!r}")
+    if int(n_samples) != n_samples or n_samples < 2:
+        raise PlanningError(f"n_samples must be an integer >= 2, got {n_samples!r}")
+    v = as_ccw_convex(vertices)
+    v = v - v.mean(axis=0)  # conditioning only; widths are translation-free
+    widths = equilibrium_widths(v, candidate_axes(v, float(mu), int(n_samples)), float(mu))
+    return float(widths.min())

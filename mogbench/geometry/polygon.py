@@ -1,0 +1,105 @@
+"""Convex polygons as (n, 2) numpy arrays: validation, orientation, area,
+centroid and width. Everything else in mogbench assumes the arrays that come
+out of ``as_ccw_convex``: finite, at least 3 vertices, strictly convex, CCW.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mogbench.errors import InvalidPolygonError
+
+# Relative tolerance for collinearity and convexity tests: polygons are given
+# in metres with sub-micrometre noise at worst.
+_EPS = 1e-12
+
+
+def signed_area(v: np.ndarray) -> float:
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def polygon_area(v: np.ndarray) -> float:
+    return abs(signed_area(v))
+
+
+def polygon_centroid(v: np.ndarray) -> np.ndarray:
+    """Area centroid of a simple polygon."""
+    x, y = v[:, 0], v[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    a = cross.sum() / 2
+    if abs(a) < _EPS:
+        return v.mean(axis=0)
+    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6 * a)
+
+
+def as_ccw_convex(vertices: object, name: str = "polygon") -> np.ndarray:
+    """Validate a convex polygon and return it as a CCW float array.
+
+    Accepts either orientation and any starting vertex. Collinear vertices are
+    removed. Raises ``InvalidPolygonError`` naming ``name`` when the input has
+    fewer than 3 vertices, non-finite coordinates, zero area, or is not convex
+    (a non-convex or self-intersecting outline turns both ways).
+    """
+    try:
+        v = np.array(vertices, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise InvalidPolygonError(f"{name}: vertices are not an array of numbers ({e})") from None
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise InvalidPolygonError(f"{name}: vertices must be a list of [x, y] pairs, got shape {v.shape}")
+    if len(v) < 3:
+        raise InvalidPolygonError(f"{name}: needs at least 3 vertices, got {len(v)}")
+    if not np.all(np.isfinite(v)):
+        raise InvalidPolygonError(f"{name}: vertices contain NaN or infinite coordinates")
+    if len(v) > 1 and np.allclose(v[0], v[-1]):
+        v = v[:-1]  # tolerate a closed ring
+    e = np.roll(v, -1, axis=0) - v
+    scale = max(float(np.abs(e).max()), _EPS)
+    if np.any(np.linalg.norm(e, axis=1) < 1e-9 * scale):
+        raise InvalidPolygonError(f"{name}: has repeated consecutive vertices")
+    cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+    tol = 1e-9 * scale * scale
+    keep = np.abs(np.roll(cross, 1)) > tol  # vertex k sits between edge k-1 and edge k
+    v = v[keep]
+    if len(v) < 3:
+        raise InvalidPolygonError(f"{name}: all vertices are collinear (zero area)")
+    cross = cross[np.abs(cross) > tol]
+    if not (np.all(cross > 0) or np.all(cross < 0)):
+        raise InvalidPolygonError(f"{name}: polygon is not convex (or is self-intersecting)")
+    area = signed_area(v)
+    if area < 0:
+        v = v[::-1].copy()
+    # A star polygon turns one way at every vertex but winds more than once.
+    e = np.roll(v, -1, axis=0) - v
+    turning = np.arctan2(
+        e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0],
+        (e * np.roll(e, -1, axis=0)).sum(axis=1),
+    ).sum()
+    if abs(turning - 2 * np.pi) > 1e-6:
+        raise InvalidPolygonError(f"{name}: polygon is self-intersecting (winds {turning / (2 * np.pi):.0f} times)")
+    return np.ascontiguousarray(v)
+
+
+def edge_normals(v: np.ndarray) -> np.ndarray:
+    """Outward unit normals of the edges v[k] -> v[k+1] of a CCW polygon."""
+    e = np.roll(v, -1, axis=0) - v
+    n = np.stack([e[:, 1], -e[:, 0]], axis=1)
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def width_along(v: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Extent of the polygon along each unit direction, (m, 2) -> (m,)."""
+    s = directions @ v.T
+    return s.max(axis=1) - s.min(axis=1)
+
+
+def min_width(v: np.ndarray) -> float:
+    """Minimum width of a convex polygon. It is attained with one side of the
+    caliper flush with an edge, so the edge normals suffice."""
+    return float(width_along(v, edge_normals(v)).min())
+
+
+def rotate(v: np.ndarray, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return v @ np.array([[c, s], [-s, c]])
