@@ -188,7 +188,7 @@ def check_no_overlaps(scene: Scene) -> None:
     """Refuse overlapping objects, naming the first pair found."""
     import shapely
 
-    polys = shapely.polygons([o.vertices for o in scene.objects])
+    polys = np.array([shapely.Polygon(o.vertices) for o in scene.objects])
     tree = shapely.STRtree(polys)
     left, right = tree.query(polys, predicate="intersects")
     for i, j in zip(left, right):
