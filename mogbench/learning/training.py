@@ -9,9 +9,11 @@ N_g == c true and all others false, as the paper says.
 
 from __future__ import annotations
 
+import json
 import time
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -60,7 +62,8 @@ def fit_mognet(
             clf.fit(x, target)
         converged = not any(issubclass(w.category, ConvergenceWarning) for w in caught)
         pos = list(clf.classes_).index(True)
-        assert pos == 1, "sklearn orders boolean classes [False, True]"
+        if pos != 1:  # the forward pass returns P(class) as the single output unit
+            raise RuntimeError(f"unexpected sklearn class order {clf.classes_}")
         nets.append(
             BinaryMlp(
                 cls,
@@ -98,3 +101,78 @@ def accuracy(model: MogNet, x: np.ndarray, y: np.ndarray, n_o: np.ndarray) -> Ac
     per = {c: (float(np.mean(pred[y == c] == c)) if np.any(y == c) else None) for c in classes}
     return Accuracy(int(len(y)), float(np.mean(pred == y)) if len(y) else float("nan"), per,
                     {c: int(np.sum(y == c)) for c in classes}, conf)
+
+
+def _held_out(data_dir: Path, seed: int, test_fraction: float, spec: FeatureSpec):
+    from mogbench.learning.dataset import DATASET_NPZ, dataset_features, file_sha256, load_columns
+
+    cols = load_columns(Path(data_dir) / DATASET_NPZ)
+    x, y, n_o = dataset_features(cols, spec)
+    tr, te = split_indices(len(y), test_fraction, seed)
+    return cols, (x, y, n_o), tr, te, file_sha256(Path(data_dir) / DATASET_NPZ)
+
+
+def train_from_dataset(
+    data_dir: Path,
+    out_dir: Path,
+    seed: int = 0,
+    test_fraction: float = 0.2,
+    spec: FeatureSpec | None = None,
+    combined_with: tuple[Path, ...] = (),
+    hidden_layer_sizes: tuple[int, ...] = HIDDEN_LAYER_SIZES,
+    command: str = "",
+) -> dict:
+    """Train on the seeded 80% of ``data_dir``, save the model to ``out_dir``,
+    and report accuracy on the held-out 20% and, when other datasets are
+    given, on the combined test set (this held-out 20% plus theirs, split
+    with the same seed). Returns the report (also saved as report.json)."""
+    from mogbench.learning.dataset import DATASET_JSON, histogram
+    from mogbench.learning.modelfile import load_model, save_model
+
+    spec = spec or FeatureSpec()
+    data_dir, out_dir = Path(data_dir), Path(out_dir)
+    cols, (x, y, n_o), tr, te, sha = _held_out(data_dir, seed, test_fraction, spec)
+    if len(tr) < 2:
+        from mogbench.errors import DatasetError
+
+        raise DatasetError(f"{data_dir}: {len(y)} samples leave {len(tr)} for training; collect more")
+    t0 = time.perf_counter()
+    model, log = fit_mognet(x[tr], y[tr], spec, seed, hidden_layer_sizes)
+    train_s = time.perf_counter() - t0
+    try:
+        ds_doc = json.loads((data_dir / DATASET_JSON).read_text())
+    except (OSError, ValueError):
+        ds_doc = {}
+    from mogbench.learning.collect import library_versions
+
+    meta = {
+        "name": out_dir.name,
+        "training": {
+            "dataset": {"path": str(data_dir), "sha256": sha, "n_samples": int(len(y)),
+                        "policy": ds_doc.get("policy"), "command": ds_doc.get("command"),
+                        "histogram": histogram(y)},
+            "seed": seed, "test_fraction": test_fraction, "n_train": int(len(tr)), "n_test": int(len(te)),
+            "hidden_layer_sizes": list(hidden_layer_sizes), "sklearn_params": "MLPClassifier defaults",
+            "seconds": round(train_s, 1), "command": command, **log,
+        },
+        "library_versions": library_versions(),
+    }
+    save_model(MogNet(spec, model.nets, meta), out_dir)
+    model = load_model(out_dir)  # report on exactly what was saved
+    report = {
+        "model": out_dir.name, "command": command, "dataset": meta["training"]["dataset"],
+        "seed": seed, "train_seconds": round(train_s, 1),
+        "held_out": accuracy(model, x[te], y[te], n_o[te]).to_json(),
+        "train": accuracy(model, x[tr], y[tr], n_o[tr]).to_json(),
+    }
+    if combined_with:
+        xs, ys, ns, parts = [x[te]], [y[te]], [n_o[te]], [str(data_dir)]
+        for other in combined_with:
+            _, (xo, yo, no), _, te_o, _ = _held_out(Path(other), seed, test_fraction, spec)
+            xs.append(xo[te_o]), ys.append(yo[te_o]), ns.append(no[te_o]), parts.append(str(other))
+        report["combined_test"] = {"datasets": parts, **accuracy(model, np.concatenate(xs), np.concatenate(ys),
+                                                                 np.concatenate(ns)).to_json()}
+    from mogbench.io import write_json_atomic
+
+    write_json_atomic(out_dir / "report.json", report)
+    return report

@@ -1,0 +1,42 @@
+"""``mogbench collect``: self-supervised grasp data for MOG-Net / Rand-Net
+(paper Sec. VI-A). Resumable: rerunning the same command continues where an
+interrupted run stopped. See docs/learning.md."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "collect a self-supervised grasp dataset (filtered: MOG-Net, random: Rand-Net)"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--policy", required=True, choices=("filtered", "random"),
+                   help="filtered: best gamma*A_T of the necessary-condition-filtered candidates; random: any candidate")
+    p.add_argument("--samples", type=int, default=1545, help="number of grasp samples (default: 1545, as the paper)")
+    p.add_argument("-o", "--out", required=True, metavar="DIR", help="dataset directory (e.g. data/mognet)")
+    p.add_argument("--workers", type=int, default=1, help="parallel scenes (default: 1)")
+    p.add_argument("--executor", default="auto", choices=("auto", "serial", "process", "ray"))
+    p.add_argument("--ray-address", default=None, help="Ray cluster address (default: a local cluster)")
+    p.add_argument("--first-seed", type=int, default=1000, help="first scene seed (>= 10; default 1000)")
+    p.add_argument("--max-per-scene", type=int, default=25, help="samples at most per scene before a new scene")
+
+
+def command_line(args: argparse.Namespace) -> str:
+    return (f"python -m mogbench collect --policy {args.policy} --samples {args.samples} -o {args.out} "
+            f"--first-seed {args.first_seed} --max-per-scene {args.max_per_scene}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from mogbench.learning.collect import collect_dataset
+
+    doc = collect_dataset(args.policy, args.samples, Path(args.out), workers=args.workers, executor=args.executor,
+                          ray_address=args.ray_address, first_seed=args.first_seed,
+                          max_per_scene=args.max_per_scene, command=command_line(args),
+                          progress=lambda m: print(m, flush=True))
+    counts = doc["histogram"]["counts"]
+    print(f"wrote {args.out}/dataset.npz: {doc['n_samples']} samples from {doc['n_scenes']} scenes "
+          f"(seeds {doc['scene_seeds'][0]}-{doc['scene_seeds'][1]}) in {doc['wall_time_s']:.0f} s")
+    print("class histogram (objects grasped: samples)  " + "  ".join(f"{c}: {n}" for c, n in enumerate(counts)))
+    return 0

@@ -1,0 +1,268 @@
+"""Self-supervised data collection (paper Sec. VI-A).
+
+One *chunk* is one scene episode, a pure function of (policy, scene seed,
+settings): every random draw (the backend's observation and control noise,
+the group choice, gamma's Monte-Carlo samples, the random grasp) comes from
+``SeedSequence([scene_seed, policy code])``. So chunks can run in any order,
+on any executor, and a dataset is the same whichever ran it.
+
+Procedure, per scene (the decluttering loop of Alg. 1 with the paper's two
+changes):
+
+1. ``generate_scene(seed)`` with seed >= 1000 (benchmark scenes are 0-9),
+   reset the MuJoCo cell on it.
+2. Observe (the planner sees the noisy state), form the groups with
+   ``create_obj_groups`` and keep those of at least 2 objects.
+3. Take the groups in a random order. ``filtered`` (MOG-Net's data): the
+   frictional necessary conditions give gamma for every candidate of
+   ``gen_grasp_cands``, and the grasp with the largest gamma * A_T is
+   executed; a group whose best gamma * A_T is 0 is skipped for the next
+   one. ``random`` (Rand-Net's data): a candidate of the unfiltered
+   ``gen_grasp_cands`` list, uniformly at random.
+4. Execute; the label is how many of the group's objects the simulation put
+   in the box. Objects in the box or off the table are gone from the next
+   observation; the scene continues from where the grasp left it (as on the
+   real robot, where the table is not reset after every grasp).
+5. The scene ends when no multi-object group is left to try or after
+   ``max_per_scene`` samples (so that no single scene dominates); the next
+   chunk starts a fresh scene with the next seed.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mogbench.errors import ConfigError, DatasetError
+from mogbench.io import write_json_atomic
+from mogbench.learning.dataset import (
+    DATASET_JSON,
+    DATASET_NPZ,
+    DATASET_SCHEMA,
+    GraspSample,
+    concat_columns,
+    histogram,
+    load_columns,
+    save_columns,
+    take,
+    to_columns,
+)
+from mogbench.planning.config import PlannerConfig
+
+POLICIES = ("filtered", "random")
+_POLICY_CODE = {"filtered": 1, "random": 2}
+FIRST_COLLECTION_SEED = 1000
+"""Collection scenes use seeds from here up; the benchmark uses 0-9."""
+
+
+@dataclass(frozen=True)
+class ChunkTask:
+    policy: str
+    scene_seed: int
+    max_per_scene: int = 25
+    config: PlannerConfig = field(default_factory=PlannerConfig)
+    object_set: str = "frictional"
+
+    def __post_init__(self) -> None:
+        if self.policy not in POLICIES:
+            raise ConfigError(f"unknown collection policy {self.policy!r}; choose one of {', '.join(POLICIES)}")
+        if self.scene_seed < 10:
+            raise ConfigError(f"collection scene seed {self.scene_seed} collides with the benchmark scenes 0-9")
+
+    def key(self) -> dict:
+        """What a stored chunk must match to be reused on resume."""
+        return {"policy": self.policy, "scene_seed": self.scene_seed, "max_per_scene": self.max_per_scene,
+                "config": repr(self.config), "object_set": self.object_set}
+
+
+def choose_grasp(state, group, task: ChunkTask, rng: np.random.Generator) -> tuple[np.ndarray, float, int] | None:
+    """(grasp [x, y, theta], gamma or NaN, number of candidates) or None."""
+    from mogbench.planning.candidates import gen_grasp_cands
+    from mogbench.planning.necessary_conds import intersection_areas, necessary_conds_proba
+
+    cfg = task.config
+    cands = gen_grasp_cands(state, group, cfg.gripper, cfg.n_points, cfg.n_theta)
+    if len(cands) == 0:
+        return None
+    if task.policy == "random":
+        return cands[int(rng.integers(len(cands)))], float("nan"), len(cands)
+    gamma = necessary_conds_proba(state, group, cands, cfg, rng)
+    value = gamma * intersection_areas(state, group, cands, cfg.gripper).sum(axis=1)
+    k = int(np.argmax(value))
+    if value[k] <= 0:
+        return None
+    return cands[k], float(gamma[k]), len(cands)
+
+
+def make_backend(object_set: str):
+    from mogbench.backends.base import Uncertainty
+    from mogbench.backends.mujoco.backend import MujocoBackend
+
+    return MujocoBackend(object_set=object_set, uncertainty=Uncertainty())
+
+
+def collect_chunk(task: ChunkTask) -> dict:
+    """Run one scene episode; return {"key", "columns", "seconds"}."""
+    from mogbench.grasp import Grasp
+    from mogbench.planning.groups import create_obj_groups
+    from mogbench.scene.generate import generate_scene
+
+    t0 = time.perf_counter()
+    ss_backend, ss_policy = np.random.SeedSequence([task.scene_seed, _POLICY_CODE[task.policy]]).spawn(2)
+    rng = np.random.default_rng(ss_policy)
+    backend = make_backend(task.object_set)
+    samples: list[GraspSample] = []
+    try:
+        backend.reset(generate_scene(task.scene_seed), np.random.default_rng(ss_backend))
+        for step in range(task.max_per_scene):
+            state = backend.observe().state
+            groups = [g for g in create_obj_groups(state, task.config.gripper, task.config.max_group_size)
+                      if len(g) >= 2]
+            chosen = None
+            for gi in rng.permutation(len(groups)):
+                choice = choose_grasp(state, groups[gi], task, rng)
+                if choice is not None:
+                    chosen = (groups[gi], *choice)
+                    break
+            if chosen is None:
+                break
+            group, grasp, gamma, n_cands = chosen
+            outcome = backend.execute(Grasp(*map(float, grasp)))
+            in_box = set(outcome.in_box)
+            samples.append(GraspSample(
+                task.scene_seed, step, group, tuple(np.array(state.by_id(i).vertices) for i in group),
+                np.asarray(grasp, dtype=float), len(in_box & set(group)), len(in_box), gamma, n_cands))
+    finally:
+        backend.close()
+    return {"key": task.key(), "columns": to_columns(samples), "seconds": time.perf_counter() - t0}
+
+
+def _chunk_path(out_dir: Path, seed: int) -> Path:
+    return out_dir / "chunks" / f"scene_{seed:06d}.npz"
+
+
+def _load_chunk(path: Path, task: ChunkTask) -> dict[str, np.ndarray] | None:
+    """A stored chunk's columns, or None if absent. A chunk collected with
+    other settings is an error: mixing them would corrupt the dataset."""
+    if not path.is_file():
+        return None
+    meta_path = path.with_suffix(".json")
+    try:
+        key = json.loads(meta_path.read_text())["key"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise DatasetError(f"{meta_path}: missing or unreadable chunk record; delete {path} to recollect it") from None
+    if key != task.key():
+        raise DatasetError(f"{path}: collected with other settings {key}, this run uses {task.key()}; "
+                           "use another output directory or the same options")
+    return load_columns(path)
+
+
+def _save_chunk(out_dir: Path, result: dict) -> None:
+    seed = result["key"]["scene_seed"]
+    path = _chunk_path(out_dir, seed)
+    sha = save_columns(path, result["columns"])
+    write_json_atomic(path.with_suffix(".json"), {"key": result["key"], "sha256": sha,
+                                                 "samples": int(len(result["columns"]["label"])),
+                                                 "seconds": round(result["seconds"], 2)})
+
+
+def collect_dataset(
+    policy: str,
+    n_samples: int,
+    out_dir: Path,
+    workers: int = 1,
+    executor: str = "auto",
+    ray_address: str | None = None,
+    first_seed: int = FIRST_COLLECTION_SEED,
+    max_per_scene: int = 25,
+    config: PlannerConfig | None = None,
+    command: str = "",
+    progress: Callable[[str], None] = print,
+) -> dict:
+    """Collect (or resume collecting) ``n_samples`` samples into ``out_dir``.
+
+    Scenes ``first_seed, first_seed + 1, ...`` are collected in batches until
+    the contiguous run of finished scenes holds ``n_samples``; the dataset is
+    their samples in seed order, cut at ``n_samples``. Returns dataset.json's
+    content."""
+    from mogbench.harness.executors import run_tasks_indexed
+
+    if n_samples < 1:
+        raise ConfigError(f"--samples must be >= 1, got {n_samples}")
+    out_dir = Path(out_dir)
+    config = config or PlannerConfig()
+    make = lambda seed: ChunkTask(policy, seed, max_per_scene, config)  # noqa: E731
+    chunks: dict[int, dict[str, np.ndarray]] = {}
+    seed = first_seed
+    t0 = time.perf_counter()
+    collect_s = 0.0
+
+    def total() -> int:
+        return sum(len(c["label"]) for c in chunks.values())
+
+    # Resume: take the contiguous run of stored chunks.
+    while (cols := _load_chunk(_chunk_path(out_dir, seed), make(seed))) is not None:
+        chunks[seed] = cols
+        seed += 1
+    if chunks:
+        progress(f"[collect] resuming: {len(chunks)} scenes with {total()} samples already in {out_dir / 'chunks'}")
+    while total() < n_samples:
+        per_scene = total() / len(chunks) if chunks and total() else 0.6 * max_per_scene
+        n_new = max(workers, int(np.ceil((n_samples - total()) / max(per_scene, 1.0))))
+        batch = [make(s) for s in range(seed, seed + n_new)]
+        seed += n_new
+        for _, res in run_tasks_indexed(collect_chunk, batch, workers, executor, ray_address):
+            _save_chunk(out_dir, res)
+            s = res["key"]["scene_seed"]
+            chunks[s] = res["columns"]
+            collect_s += res["seconds"]
+            el = time.perf_counter() - t0
+            done = min(total(), n_samples)
+            eta = el / max(done, 1) * (n_samples - done)
+            progress(f"[collect] scene {s}: {len(res['columns']['label'])} samples in {res['seconds']:.1f} s; "
+                     f"{done}/{n_samples} samples, {el:.0f} s elapsed, ~{eta:.0f} s left")
+        if not any(len(chunks[t.scene_seed]["label"]) for t in batch):
+            raise DatasetError(f"scenes {batch[0].scene_seed}..{batch[-1].scene_seed} gave no sample: "
+                               "no multi-object group has an admissible grasp")
+    used = sorted(s for s in chunks if s < seed)
+    cols = take(concat_columns([chunks[s] for s in used]), n_samples)
+    used = sorted(set(cols["scene_seed"].tolist()))
+    sha = save_columns(out_dir / DATASET_NPZ, cols)
+    hist = histogram(cols["label"])
+    doc = {
+        "schema": DATASET_SCHEMA, "name": out_dir.name, "policy": policy, "n_samples": int(len(cols["label"])),
+        "histogram": {"classes": list(range(len(hist))), "counts": hist},
+        "scene_seeds": [used[0], used[-1]], "n_scenes": len(used), "max_per_scene": max_per_scene,
+        "object_set": "frictional", "planner_config": repr(config), "uncertainty": repr(_uncertainty()),
+        "command": command, "sha256": sha,
+        "wall_time_s": round(time.perf_counter() - t0, 1), "chunk_compute_s_this_run": round(collect_s, 1),
+        "library_versions": library_versions(),
+    }
+    write_json_atomic(out_dir / DATASET_JSON, doc)
+    write_json_atomic(out_dir / "histogram.json", {"policy": policy, **doc["histogram"]})
+    return doc
+
+
+def _uncertainty():
+    from mogbench.backends.base import Uncertainty
+
+    return Uncertainty()
+
+
+def library_versions() -> dict[str, str]:
+    import platform
+
+    import mogbench
+
+    out = {"python": platform.python_version(), "numpy": np.__version__, "mogbench": mogbench.__version__}
+    for mod in ("sklearn", "mujoco", "shapely"):
+        try:
+            out[mod] = __import__(mod).__version__
+        except ImportError:
+            pass
+    return out

@@ -1,0 +1,169 @@
+"""The grasp dataset format, ``mogbench.graspdata/1``.
+
+A dataset is a directory::
+
+    dataset.npz     the samples, columnar (below); np.load(allow_pickle=False)
+    dataset.json    schema, policy, command line, planner/uncertainty settings,
+                    scene seeds, class histogram, sha256 of dataset.npz
+    histogram.json  the class histogram alone (Table I of the paper)
+    chunks/         one npz per collected scene, kept so collection resumes
+
+Columns of ``dataset.npz`` (S samples, O group objects, V vertices)::
+
+    scene_seed    (S,)   int64   generate_scene seed of the sample's scene
+    step          (S,)   int32   pick attempt index within that scene
+    label         (S,)   int8    N_g: the group's objects that reached the box,
+                                 read from the simulation (never the planner)
+    n_in_box      (S,)   int16   all objects that reached the box
+    grasp         (S, 3) float64 executed command [x, y, theta] (world, m, rad)
+    gamma         (S,)   float64 gamma of that grasp (NaN for random grasps)
+    n_cands       (S,)   int32   candidates the grasp was chosen from
+    group_offset  (S+1,) int64   sample s's objects are obj_*[group_offset[s]:group_offset[s+1]]
+    obj_id        (O,)   int32   object ids of the group, ascending
+    vert_offset   (O+1,) int64   object o's vertices are vertices[vert_offset[o]:vert_offset[o+1]]
+    vertices      (V, 2) float64 the group's polygons as the planner observed
+                                 them (world frame, CCW, m)
+
+Features are recomputed from these raw inputs (``dataset_features``), so a
+new feature version needs no new data.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mogbench.errors import DatasetError
+from mogbench.io import write_bytes_atomic
+from mogbench.learning.features import N_G_MAX, FeatureSpec, grasp_features
+
+DATASET_SCHEMA = "mogbench.graspdata/1"
+DATASET_NPZ = "dataset.npz"
+DATASET_JSON = "dataset.json"
+
+COLUMNS = {
+    "scene_seed": np.int64, "step": np.int32, "label": np.int8, "n_in_box": np.int16, "grasp": np.float64,
+    "gamma": np.float64, "n_cands": np.int32, "group_offset": np.int64, "obj_id": np.int32,
+    "vert_offset": np.int64, "vertices": np.float64,
+}
+
+
+@dataclass(frozen=True)
+class GraspSample:
+    scene_seed: int
+    step: int
+    group: tuple[int, ...]
+    polygons: tuple[np.ndarray, ...]
+    grasp: np.ndarray
+    label: int
+    n_in_box: int
+    gamma: float
+    n_cands: int
+
+
+def to_columns(samples: list[GraspSample]) -> dict[str, np.ndarray]:
+    objs = [(i, p) for s in samples for i, p in zip(s.group, s.polygons)]
+    cols = {
+        "scene_seed": [s.scene_seed for s in samples], "step": [s.step for s in samples],
+        "label": [s.label for s in samples], "n_in_box": [s.n_in_box for s in samples],
+        "grasp": np.array([s.grasp for s in samples], dtype=float).reshape(-1, 3),
+        "gamma": [s.gamma for s in samples], "n_cands": [s.n_cands for s in samples],
+        "group_offset": np.concatenate([[0], np.cumsum([len(s.group) for s in samples])]),
+        "obj_id": [i for i, _ in objs],
+        "vert_offset": np.concatenate([[0], np.cumsum([len(p) for _, p in objs])]),
+        "vertices": np.concatenate([p for _, p in objs]) if objs else np.zeros((0, 2)),
+    }
+    return {k: np.asarray(v, dtype=COLUMNS[k]) for k, v in cols.items()}
+
+
+def from_columns(cols: dict[str, np.ndarray]) -> list[GraspSample]:
+    go, vo, v = cols["group_offset"], cols["vert_offset"], cols["vertices"]
+    out = []
+    for s in range(len(cols["label"])):
+        objs = range(go[s], go[s + 1])
+        out.append(GraspSample(
+            int(cols["scene_seed"][s]), int(cols["step"][s]), tuple(int(cols["obj_id"][o]) for o in objs),
+            tuple(v[vo[o]: vo[o + 1]] for o in objs), cols["grasp"][s], int(cols["label"][s]),
+            int(cols["n_in_box"][s]), float(cols["gamma"][s]), int(cols["n_cands"][s])))
+    return out
+
+
+def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    return to_columns([s for p in parts for s in from_columns(p)])
+
+
+def take(cols: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    return to_columns(from_columns(cols)[:n])
+
+
+def columns_bytes(cols: dict[str, np.ndarray]) -> bytes:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **cols)
+    return buf.getvalue()
+
+
+def save_columns(path: Path, cols: dict[str, np.ndarray]) -> str:
+    """Write atomically; return the sha256 of the bytes written."""
+    data = columns_bytes(cols)
+    write_bytes_atomic(Path(path), data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def validate_columns(cols: dict[str, np.ndarray], source: str) -> None:
+    missing = sorted(set(COLUMNS) - set(cols))
+    if missing:
+        raise DatasetError(f"{source}: missing columns {missing}")
+    s = len(cols["label"])
+    for k in ("scene_seed", "step", "n_in_box", "gamma", "n_cands"):
+        if cols[k].shape != (s,):
+            raise DatasetError(f"{source}: column {k!r} has shape {cols[k].shape}, expected ({s},)")
+    go, vo = cols["group_offset"], cols["vert_offset"]
+    o, v = len(cols["obj_id"]), len(cols["vertices"])
+    if cols["grasp"].shape != (s, 3) or cols["vertices"].shape != (v, 2):
+        raise DatasetError(f"{source}: 'grasp' must be (S, 3) and 'vertices' (V, 2)")
+    if go.shape != (s + 1,) or go[0] != 0 or go[-1] != o or np.any(np.diff(go) < 1):
+        raise DatasetError(f"{source}: 'group_offset' does not index 'obj_id' (every group needs an object)")
+    if vo.shape != (o + 1,) or vo[0] != 0 or vo[-1] != v or np.any(np.diff(vo) < 3):
+        raise DatasetError(f"{source}: 'vert_offset' does not index 'vertices' (every polygon needs 3 vertices)")
+    lab, size = cols["label"].astype(int), np.diff(go)
+    if np.any(lab < 0) or np.any(lab > size):
+        bad = int(np.flatnonzero((lab < 0) | (lab > size))[0])
+        raise DatasetError(f"{source}: sample {bad} has label {lab[bad]} outside 0..{size[bad]} (its group size)")
+    if not (np.isfinite(cols["grasp"]).all() and np.isfinite(cols["vertices"]).all()):
+        raise DatasetError(f"{source}: non-finite grasp or vertex coordinates")
+
+
+def load_columns(path: Path) -> dict[str, np.ndarray]:
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError(f"{path}: dataset file not found")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            cols = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as e:
+        raise DatasetError(f"{path}: unreadable npz, corrupted or truncated ({e})") from None
+    validate_columns(cols, str(path))
+    return cols
+
+
+def file_sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def histogram(labels: np.ndarray, n_classes: int = N_G_MAX + 1) -> list[int]:
+    """Samples per N_g class 0..n_classes-1 (Table I)."""
+    return np.bincount(np.asarray(labels, dtype=int), minlength=n_classes)[:n_classes].tolist()
+
+
+def dataset_features(cols: dict[str, np.ndarray], spec: FeatureSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(X (S, 65), y (S,), n_o (S,)) recomputed from the raw inputs."""
+    samples = from_columns(cols)
+    x = np.zeros((len(samples), spec.n_features))
+    for k, s in enumerate(samples):
+        x[k] = grasp_features(list(s.polygons), s.grasp[None], spec)[0]
+    return x, cols["label"].astype(int), np.diff(cols["group_offset"]).astype(int)
