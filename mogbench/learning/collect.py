@@ -80,23 +80,27 @@ class ChunkTask:
                 "config": repr(self.config), "object_set": self.object_set}
 
 
-def choose_grasp(state, group, task: ChunkTask, rng: np.random.Generator) -> tuple[np.ndarray, float, int] | None:
-    """(grasp [x, y, theta], gamma or NaN, number of candidates) or None."""
+def choose_grasp(state, groups, task: ChunkTask, rng: np.random.Generator):
+    """The first of ``groups`` (already in random order) with a grasp to
+    execute: (group, grasp [x, y, theta], gamma or NaN, number of
+    candidates), or None when no group has one."""
     from mogbench.planning.candidates import gen_grasp_cands
-    from mogbench.planning.necessary_conds import intersection_areas, necessary_conds_proba
+    from mogbench.planning.mu_mog import plan_grasp
+    from mogbench.planning.scorers import IntersectionAreaScorer
 
     cfg = task.config
-    cands = gen_grasp_cands(state, group, cfg.gripper, cfg.n_points, cfg.n_theta)
-    if len(cands) == 0:
-        return None
     if task.policy == "random":
-        return cands[int(rng.integers(len(cands)))], float("nan"), len(cands)
-    gamma = necessary_conds_proba(state, group, cands, cfg, rng)
-    value = gamma * intersection_areas(state, group, cands, cfg.gripper).sum(axis=1)
-    k = int(np.argmax(value))
-    if value[k] <= 0:
+        for group in groups:
+            cands = gen_grasp_cands(state, group, cfg.gripper, cfg.n_points, cfg.n_theta)
+            if len(cands):
+                return group, cands[int(rng.integers(len(cands)))], float("nan"), len(cands)
         return None
-    return cands[k], float(gamma[k]), len(cands)
+    # mu-MOG with the A_T heuristic on the given groups: argmax gamma * A_T,
+    # skipping a group whose maximum is 0.
+    plan = plan_grasp(state, cfg, IntersectionAreaScorer(cfg.gripper), rng, groups=list(groups))
+    if plan.grasp is None:
+        return None
+    return plan.group, np.array(plan.grasp, dtype=float), plan.gamma, len(plan.tried[-1].cands)
 
 
 def make_backend(object_set: str):
@@ -123,12 +127,7 @@ def collect_chunk(task: ChunkTask) -> dict:
             state = backend.observe().state
             groups = [g for g in create_obj_groups(state, task.config.gripper, task.config.max_group_size)
                       if len(g) >= 2]
-            chosen = None
-            for gi in rng.permutation(len(groups)):
-                choice = choose_grasp(state, groups[gi], task, rng)
-                if choice is not None:
-                    chosen = (groups[gi], *choice)
-                    break
+            chosen = choose_grasp(state, [groups[i] for i in rng.permutation(len(groups))], task, rng)
             if chosen is None:
                 break
             group, grasp, gamma, n_cands = chosen

@@ -71,8 +71,13 @@ class MogNet:
 
     def predict(self, x: np.ndarray, n_o: int | np.ndarray) -> np.ndarray:
         """(K,) predicted N_g: the most probable of the classes 0..n_o."""
-        p = self.class_proba(x)
-        n_o = np.broadcast_to(np.asarray(n_o), (len(p),))
-        allowed = np.asarray(self.classes)[None, :] <= n_o[:, None]
-        p = np.where(allowed, p, -np.inf)
-        return np.asarray(self.classes)[np.argmax(p, axis=1)]
+        x = np.asarray(x, dtype=float)
+        n_o = np.broadcast_to(np.asarray(n_o), (len(x),))
+        # Classes above every group size are never queried: skipping their
+        # nets saves a third of the cost of a plan for a 2-object group.
+        top = int(n_o.max()) if len(x) else 0
+        nets = [n for n in self.nets if n.cls <= top] or list(self.nets[:1])
+        classes = np.array([n.cls for n in nets])
+        p = np.stack([n.proba(x) for n in nets], axis=1)
+        p = np.where(classes[None, :] <= n_o[:, None], p, -np.inf)
+        return classes[np.argmax(p, axis=1)]
