@@ -1,0 +1,64 @@
+"""``mogbench run``: the decluttering experiment of Sec. VII (Table II)."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "run methods through the decluttering task and report Table II's metrics"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--method", help="method name, comma-separated names, or 'all' "
+                   "(sog, randnet, frictionless-mog, frictionless-mognet, mognet)")
+    p.add_argument("--seeds", help="benchmark scenes: a count (10 = seeds 0..9), a list (0,3,5) or a range (0-4)")
+    p.add_argument("--scene", dest="scenes", action="append", metavar="FILE",
+                   help="run on this scene file instead of benchmark seeds (repeatable)")
+    p.add_argument("--config", metavar="TOML", help="experiment file (e.g. experiments/table2.toml); "
+                   "command-line options override it")
+    p.add_argument("--object-set", choices=("frictional", "low-friction"),
+                   help="object set for every method (default: each method's own, as in the paper)")
+    p.add_argument("--backend", help="mujoco (default), real, or module:factory")
+    p.add_argument("--cell-config", help="real backend: the cell configuration file")
+    p.add_argument("--calibration", help="real backend: the camera calibration file")
+    p.add_argument("--live", action="store_true", default=None, help="real backend: move the robot for real")
+    p.add_argument("--sigma-x", type=float, help="state noise std per axis [m] (default 0.002)")
+    p.add_argument("--sigma-u-xy", type=float, help="control noise std per axis [m] (default 0.002)")
+    p.add_argument("--sigma-u-theta-deg", type=float, help="control noise std of the angle [deg] (default 2)")
+    p.add_argument("--time-limit", dest="time_limit_s", type=float,
+                   help="episode limit on robot + planning time [s] (default 1800)")
+    p.add_argument("--max-attempts", type=int, help="pick attempts per episode (default 200)")
+    p.add_argument("--max-consecutive-failures", type=int, help="failed attempts in a row that end an episode (default 10)")
+    p.add_argument("--perception", action=argparse.BooleanOptionalAction, default=None,
+                   help="plan from camera pixels instead of the (perturbed) true state")
+    p.add_argument("--workers", type=int, help="episodes run in parallel (default 1)")
+    p.add_argument("--executor", choices=("auto", "serial", "process", "ray"),
+                   help="where episodes run (default: serial for 1 worker, else a process pool)")
+    p.add_argument("--ray-address", help="Ray cluster address (with --executor ray; default: start a local Ray)")
+    p.add_argument("--out", help="results directory (default runs/<timestamp>-<method>); re-running into it resumes")
+    p.add_argument("-q", "--quiet", action="store_true", help="one line per episode, not per attempt")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from mogbench.harness.experiment import build_experiment, load_toml
+    from mogbench.harness.runner import default_out, run_experiment
+    from mogbench.harness.table import table_markdown
+
+    file = load_toml(args.config) if args.config else None
+    backend_options = {k: v for k, v in (("cell_config", args.cell_config), ("calibration", args.calibration),
+                                          ("live", args.live)) if v is not None}
+    cli = {
+        "methods": args.method, "seeds": args.seeds, "scenes": args.scenes, "object_set": args.object_set,
+        "backend": args.backend, "backend_options": backend_options, "sigma_x": args.sigma_x,
+        "sigma_u_xy": args.sigma_u_xy, "sigma_u_theta_deg": args.sigma_u_theta_deg,
+        "time_limit_s": args.time_limit_s, "max_attempts": args.max_attempts,
+        "max_consecutive_failures": args.max_consecutive_failures, "perception": args.perception,
+        "workers": args.workers, "executor": args.executor, "ray_address": args.ray_address, "out": args.out,
+    }
+    exp = build_experiment(file, cli)
+    out = Path(exp.out) if exp.out else default_out(exp.methods)
+    summaries = run_experiment(exp, out, progress=not args.quiet)
+    print(table_markdown(summaries, with_paper=True))
+    print(f"\nresults: {out}")
+    return 0

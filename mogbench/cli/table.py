@@ -1,0 +1,39 @@
+"""``mogbench table``: Table II again from saved results, runs side by side."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "print Table II from saved results directories"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="results directories of `mogbench run`")
+    p.add_argument("--no-paper", action="store_true", help="leave out the paper's rows")
+    p.add_argument("--format", choices=("markdown", "csv", "json"), default="markdown")
+
+
+def run(args: argparse.Namespace) -> int:
+    import csv
+    import json
+    import sys
+    from pathlib import Path
+
+    from mogbench.harness.metrics import METRICS
+    from mogbench.harness.results import find_summaries, load_summary
+    from mogbench.harness.table import table_markdown
+
+    paths = [p for run_dir in args.runs for p in find_summaries(Path(run_dir))]
+    summaries = [load_summary(p) for p in paths]
+    names = [p.name for p in paths]
+    if args.format == "markdown":
+        print(table_markdown(summaries, with_paper=not args.no_paper, run_names=names))
+    elif args.format == "json":
+        print(json.dumps([{"run": str(p), "method": s["method"], "metrics": s["metrics"]}
+                          for p, s in zip(paths, summaries)], indent=1))
+    else:
+        w = csv.writer(sys.stdout, lineterminator="\n")
+        w.writerow(["run", "method", *[f"{m}_{k}" for m in METRICS for k in ("mean", "ci95")]])
+        for p, s in zip(paths, summaries):
+            w.writerow([str(p), s["method"], *[s["metrics"][m][k] for m in METRICS for k in ("mean", "ci95")]])
+    return 0

@@ -1,0 +1,52 @@
+"""Which world an episode runs in. The harness names a backend; this module
+is the only place that knows how to build one.
+
+- ``mujoco``: the simulated cell (``backends.mujoco.backend.MujocoBackend``).
+- ``real``: the physical cell (``backends.real.make_real_backend``).
+- ``package.module:factory``: any callable taking the keyword arguments
+  ``object_set``, ``uncertainty`` and ``perception`` and returning a
+  ``Backend``; for third-party worlds and tests.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+
+from mogbench.backends.base import Backend, Uncertainty
+from mogbench.errors import ConfigError
+
+BACKENDS = ("mujoco", "real")
+
+
+def check_backend_name(name: str) -> None:
+    if name not in BACKENDS and ":" not in name:
+        raise ConfigError(f"unknown backend {name!r}; choose one of {', '.join(BACKENDS)} or give module:factory")
+
+
+def make_backend(
+    name: str,
+    object_set: str,
+    uncertainty: Uncertainty,
+    perception: bool,
+    options: Mapping[str, object] | None = None,
+) -> Backend:
+    options = dict(options or {})
+    check_backend_name(name)
+    if name == "mujoco":
+        from mogbench.backends.mujoco.backend import MujocoBackend
+
+        return MujocoBackend(object_set, uncertainty, perception=perception)
+    if name == "real":
+        try:
+            from mogbench.backends.real import make_real_backend  # type: ignore[attr-defined]
+        except ImportError:
+            raise ConfigError("the real backend is not available in this checkout yet") from None
+        return make_real_backend(options.get("cell_config"), bool(options.get("live", False)),
+                                 options.get("calibration"))
+    module, _, attr = name.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as e:
+        raise ConfigError(f"backend {name!r}: cannot import {attr!r} from {module!r} ({e})") from None
+    return factory(object_set=object_set, uncertainty=uncertainty, perception=perception, **options)

@@ -1,0 +1,104 @@
+"""One episode as a pure function of its specification: ``run_episode(spec)``
+builds the method's planner and the backend, derives the episode's random
+generators from (method, scene seed), runs the decluttering loop and returns
+the episode document (JSON). Any executor can run it."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+
+from mogbench.backends.base import Uncertainty
+from mogbench.harness.declutter import Limits, declutter
+from mogbench.harness.records import AttemptRecord
+from mogbench.harness.seeding import episode_rngs
+
+EPISODE_SCHEMA = "mogbench.episode/1"
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    method: str
+    scene_name: str
+    """Unique name of the scene in the run (the scene file's stem); names the episode file."""
+    seed: int
+    """Scene seed: with the method, it seeds every random generator of the episode."""
+    scene: Mapping = field(repr=False)
+    """The scene document (``Scene.to_json``), so the task needs no file system."""
+    scene_source: str
+    object_set: str
+    backend: str = "mujoco"
+    backend_options: Mapping = field(default_factory=dict)
+    uncertainty: Uncertainty = Uncertainty()
+    perception: bool = False
+    limits: Limits = Limits()
+    progress: bool = False
+    """Print a line per attempt on stderr (not part of the episode's identity)."""
+
+    @property
+    def episode_id(self) -> str:
+        return f"{self.method}/{self.scene_name}"
+
+    def scene_sha256(self) -> str:
+        return hashlib.sha256(json.dumps(self.scene, sort_keys=True).encode()).hexdigest()
+
+    def identity(self) -> dict:
+        """Everything that determines the episode's outcome, as JSON."""
+        return {
+            "method": self.method,
+            "scene_name": self.scene_name,
+            "seed": self.seed,
+            "scene_sha256": self.scene_sha256(),
+            "object_set": self.object_set,
+            "backend": self.backend,
+            "backend_options": dict(self.backend_options),
+            "uncertainty": asdict(self.uncertainty),
+            "perception": self.perception,
+            "limits": asdict(self.limits),
+        }
+
+    def to_json(self) -> dict:
+        return {**self.identity(), "scene_source": self.scene_source}
+
+
+def _progress_printer(spec: EpisodeSpec):
+    def on_attempt(rec: AttemptRecord, n_objects: int) -> None:
+        what = (f"+{rec.n_in_box} in box" if rec.executed else "no grasp found")
+        print(f"  {spec.episode_id} attempt {rec.index + 1}: {what}, cleared {rec.cleared_after}/{n_objects}",
+              file=sys.stderr, flush=True)
+
+    return on_attempt
+
+
+def run_episode(spec: EpisodeSpec) -> dict:
+    """The episode document: schema, spec, per-episode metrics and the full record."""
+    from mogbench import __version__
+    from mogbench.harness.backends import make_backend
+    from mogbench.harness.metrics import episode_metrics
+    from mogbench.methods.registry import get_method
+    from mogbench.scene.format import parse_scene
+
+    t0 = time.perf_counter()
+    scene = parse_scene(dict(spec.scene), spec.scene_source)
+    planner = get_method(spec.method).make_planner(spec.uncertainty)
+    rngs = episode_rngs(spec.method, spec.seed)
+    backend = make_backend(spec.backend, spec.object_set, spec.uncertainty, spec.perception, spec.backend_options)
+    try:
+        record = declutter(backend, planner, scene, spec.limits, rngs.world, rngs.planner,
+                           on_attempt=_progress_printer(spec) if spec.progress else None)
+    finally:
+        backend.close()
+    rec = record.to_json()
+    return {
+        "schema": EPISODE_SCHEMA,
+        "mogbench_version": __version__,
+        "spec": spec.to_json(),
+        "scene": dict(spec.scene),
+        "metrics": episode_metrics(rec).to_json(),
+        "wall_time_s": round(time.perf_counter() - t0, 3),
+        "record": rec,
+    }

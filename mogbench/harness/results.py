@@ -1,0 +1,186 @@
+"""The results directory of one method's run::
+
+    run.json              what was run (schema, version, options): checked on resume
+    episodes/<scene>.json one episode document each (harness.episode)
+    summary.json          per-episode metrics and mean +- 95% CI over episodes
+    episodes.csv          one row per episode
+    table.csv, table.md   the Table II row beside the paper's
+
+Every file is written atomically, so a killed run leaves only whole files
+(and perhaps a hidden ``.*.tmp``, removed when the run resumes). A run
+resumed into the same directory keeps finished episodes.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from mogbench.errors import ResultsError
+from mogbench.harness.episode import EPISODE_SCHEMA, EpisodeSpec
+from mogbench.harness.metrics import METRICS, EpisodeMetrics, summarize
+from mogbench.io import write_json_atomic, write_text_atomic
+from mogbench.methods.base import MethodSpec
+
+RESULTS_SCHEMA = "mogbench.results/1"
+SUMMARY_SCHEMA = "mogbench.summary/1"
+MANIFEST = "run.json"
+SUMMARY = "summary.json"
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except OSError as e:
+        raise ResultsError(f"{path}: cannot read ({e.strerror or e})") from None
+    except json.JSONDecodeError as e:
+        raise ResultsError(f"{path}: not valid JSON ({e}); delete it to run that part again") from None
+    if not isinstance(data, dict):
+        raise ResultsError(f"{path}: expected a JSON object")
+    return data
+
+
+def run_options(spec: EpisodeSpec) -> dict:
+    """The options shared by every episode of a run (all but the scene)."""
+    ident = spec.identity()
+    for k in ("scene_name", "seed", "scene_sha256"):
+        ident.pop(k)
+    return ident
+
+
+class ResultsDir:
+    def __init__(self, path: Path, method: MethodSpec, options: dict) -> None:
+        from mogbench import __version__
+
+        self.path = Path(path)
+        self.method = method
+        self.options = options
+        manifest = self.path / MANIFEST
+        if manifest.exists():
+            old = _read_json(manifest)
+            if old.get("schema") != RESULTS_SCHEMA:
+                raise ResultsError(
+                    f"{self.path}: written by an incompatible mogbench (results schema {old.get('schema')!r}, "
+                    f"this version writes {RESULTS_SCHEMA!r}); choose another --out"
+                )
+            if old.get("method") != method.name or old.get("options") != options:
+                diff = _differences(old.get("options") or {}, options)
+                if old.get("method") != method.name:
+                    diff.insert(0, f"method {old.get('method')!r} vs {method.name!r}")
+                raise ResultsError(f"{self.path}: holds a run with different options ({'; '.join(diff)}); "
+                                   "choose another --out to keep both")
+        else:
+            self.path.mkdir(parents=True, exist_ok=True)
+            write_json_atomic(manifest, {"schema": RESULTS_SCHEMA, "mogbench_version": __version__,
+                                         "method": method.name, "options": options})
+        for stale in self.path.rglob(".*.tmp"):
+            stale.unlink(missing_ok=True)
+
+    def episode_path(self, spec: EpisodeSpec) -> Path:
+        return self.path / "episodes" / f"{spec.scene_name}.json"
+
+    def load_episode(self, spec: EpisodeSpec) -> dict | None:
+        """The finished episode of ``spec``, or None if it has not run yet."""
+        path = self.episode_path(spec)
+        if not path.exists():
+            return None
+        doc = _read_json(path)
+        if doc.get("schema") != EPISODE_SCHEMA:
+            raise ResultsError(f"{path}: written by an incompatible mogbench (episode schema {doc.get('schema')!r}, "
+                               f"expected {EPISODE_SCHEMA!r})")
+        stored = dict(doc.get("spec") or {})
+        stored.pop("scene_source", None)
+        if stored != spec.identity():
+            raise ResultsError(f"{path}: was run with a different specification "
+                               f"({'; '.join(_differences(stored, spec.identity()))}); choose another --out")
+        return doc
+
+    def save_episode(self, doc: dict) -> Path:
+        path = self.path / "episodes" / f"{doc['spec']['scene_name']}.json"
+        write_json_atomic(path, doc)
+        return path
+
+    def write_summary(self, docs: Iterable[dict]) -> dict:
+        from mogbench import __version__
+        from mogbench.harness.table import paper_metrics, table_markdown
+
+        docs = sorted(docs, key=lambda d: (d["spec"]["seed"], d["spec"]["scene_name"]))
+        episodes = [
+            {"scene": d["spec"]["scene_name"], "seed": d["spec"]["seed"],
+             "file": f"episodes/{d['spec']['scene_name']}.json",
+             "termination": d["record"]["termination"], "n_objects": d["record"]["n_objects"], **d["metrics"]}
+            for d in docs
+        ]
+        estimates = summarize([EpisodeMetrics(**{m: d["metrics"][m] for m in METRICS}) for d in docs])
+        summary = {
+            "schema": SUMMARY_SCHEMA,
+            "mogbench_version": __version__,
+            "method": self.method.name,
+            "label": self.method.label,
+            "object_set": self.options["object_set"],
+            "options": self.options,
+            "n_episodes": len(episodes),
+            "episodes": episodes,
+            "metrics": {m: estimates[m].to_json() for m in METRICS},
+            "paper": paper_metrics(self.method.paper_row),
+        }
+        write_json_atomic(self.path / SUMMARY, summary)
+        write_text_atomic(self.path / "episodes.csv", _csv(
+            ["method", "scene", "seed", "termination", "n_objects", *METRICS],
+            [[self.method.name, e["scene"], e["seed"], e["termination"], e["n_objects"], *(e[m] for m in METRICS)]
+             for e in episodes]))
+        rows = [[f"{self.method.label} (mogbench)", *_flat(summary["metrics"])],
+                [f"{self.method.label} (paper)", *_flat(summary["paper"])]]
+        write_text_atomic(self.path / "table.csv", _csv(
+            ["method", *[f"{m}_{s}" for m in METRICS for s in ("mean", "ci95")]], rows))
+        write_text_atomic(self.path / "table.md", table_markdown([summary], with_paper=True) + "\n")
+        return summary
+
+
+def _flat(metrics: Mapping) -> list:
+    return [v for m in METRICS for v in (metrics[m]["mean"], metrics[m]["ci95"])]
+
+
+def _csv(header: list[str], rows: list[list]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def _differences(old: Mapping, new: Mapping) -> list[str]:
+    keys = sorted(set(old) | set(new))
+    return [f"{k}: {old.get(k)!r} vs {new.get(k)!r}" for k in keys if old.get(k) != new.get(k)] or ["?"]
+
+
+def load_summary(path: Path) -> dict:
+    """A results directory's summary, checked for a compatible schema."""
+    path = Path(path)
+    f = path / SUMMARY if path.is_dir() else path
+    if not f.exists():
+        raise ResultsError(f"{path}: no {SUMMARY} (not a mogbench results directory, or the run has not finished)")
+    data = _read_json(f)
+    if data.get("schema") != SUMMARY_SCHEMA:
+        raise ResultsError(f"{f}: written by an incompatible mogbench (summary schema {data.get('schema')!r}, "
+                           f"expected {SUMMARY_SCHEMA!r})")
+    for key in ("method", "episodes", "metrics"):
+        if key not in data:
+            raise ResultsError(f"{f}: missing {key!r}")
+    return data
+
+
+def find_summaries(path: Path) -> list[Path]:
+    """``path`` itself if it is a results directory, else its results subdirectories (a ``--method all`` run)."""
+    path = Path(path)
+    if not path.exists():
+        raise ResultsError(f"{path}: no such results directory")
+    if (path / SUMMARY).exists() or (path / MANIFEST).exists() or not path.is_dir():
+        return [path]
+    subs = sorted(p.parent for p in path.glob(f"*/{SUMMARY}"))
+    if not subs:
+        raise ResultsError(f"{path}: no {SUMMARY} here or in its subdirectories")
+    return subs

@@ -1,0 +1,50 @@
+"""Table II as text: our rows (mean +- 95% CI over episodes) beside the
+paper's, from summaries (``harness.results``)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict
+
+from mogbench.harness.metrics import LABELS, METRICS
+from mogbench.methods.base import PaperRow
+
+DECIMALS = {"success_rate": 1, "picks_per_hour": 1, "grasped_per_attempt": 2, "planning_time_s": 2,
+            "cleared_pct": 1, "pick_attempts": 1}
+
+
+def paper_metrics(row: PaperRow) -> dict:
+    return {m: {"mean": mean, "ci95": ci} for m, (mean, ci) in asdict(row).items()}
+
+
+def format_estimate(metric: str, est: Mapping) -> str:
+    d = DECIMALS[metric]
+    mean = est.get("mean")
+    if mean is None or mean != mean:
+        return "n/a"
+    ci = est.get("ci95")
+    return f"{mean:.{d}f} ± {ci:.{d}f}" if ci is not None else f"{mean:.{d}f}"
+
+
+def table_rows(summaries: Sequence[Mapping], with_paper: bool = True,
+               run_names: Sequence[str] | None = None) -> list[list[str]]:
+    rows: list[list[str]] = []
+    paper_done: set[str] = set()
+    for k, s in enumerate(summaries):
+        label = s.get("label", s["method"])
+        name = f"{label} ({run_names[k]})" if run_names else f"{label} (mogbench, n={s.get('n_episodes', '?')})"
+        rows.append([name, *(format_estimate(m, s["metrics"][m]) for m in METRICS)])
+        if with_paper and s.get("paper") and s["method"] not in paper_done:
+            paper_done.add(s["method"])
+            rows.append([f"{label} (paper)", *(format_estimate(m, s["paper"][m]) for m in METRICS)])
+    return rows
+
+
+def table_markdown(summaries: Sequence[Mapping], with_paper: bool = True,
+                   run_names: Sequence[str] | None = None) -> str:
+    header = ["Methods", *(LABELS[m] for m in METRICS)]
+    rows = table_rows(summaries, with_paper, run_names)
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    line = lambda r: "| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |"  # noqa: E731
+    sep = "|" + "|".join("-" * (w + 2) for w in widths) + "|"
+    return "\n".join([line(header), sep, *(line(r) for r in rows)])

@@ -1,0 +1,62 @@
+"""The method interface: what the harness needs to know about a method of
+Table II, and the planner it makes.
+
+A method is a frozen ``MethodSpec`` in ``methods.registry``; its planner is
+any object with ``plan(state, random_state) -> Plan``. The planner sees only
+the observed ``State`` and draws all its randomness from ``random_state``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, Protocol
+
+import numpy as np
+
+from mogbench.backends.base import Uncertainty
+from mogbench.state import State
+
+if TYPE_CHECKING:
+    from mogbench.planning.mu_mog import Plan
+
+ObjectSetName = Literal["frictional", "low-friction"]
+OBJECT_SETS: tuple[str, ...] = ("frictional", "low-friction")
+
+
+class Planner(Protocol):
+    def plan(self, state: State, random_state: np.random.Generator) -> Plan:
+        """Alg. 1 lines 3-9 on the observed state: a grasp for the best group, or ``Plan.grasp is None``."""
+
+
+@dataclass(frozen=True)
+class PaperRow:
+    """One row of Table II: each metric as (mean, 95% CI half-width)."""
+
+    success_rate: tuple[float, float]
+    picks_per_hour: tuple[float, float]
+    grasped_per_attempt: tuple[float, float]
+    planning_time_s: tuple[float, float]
+    cleared_pct: tuple[float, float]
+    pick_attempts: tuple[float, float]
+
+
+PlannerFactory = Callable[[Uncertainty], Planner]
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    name: str
+    """Command-line name, e.g. ``mognet``."""
+    label: str
+    """Name as in Table II, e.g. ``MOG-Net``."""
+    object_set: ObjectSetName
+    """The object set the paper ran it on (Sec. VII-B)."""
+    paper_row: PaperRow
+    factory: PlannerFactory
+    """Builds the planner; given the run's uncertainty, which the planner's
+    robustness estimate (gamma's sigma_u, sigma_x) assumes."""
+    description: str = ""
+
+    def make_planner(self, uncertainty: Uncertainty | None = None) -> Planner:
+        return self.factory(Uncertainty() if uncertainty is None else uncertainty)
