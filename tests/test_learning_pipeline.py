@@ -34,7 +34,7 @@ class ToyWorld:
 
     name = "toy"
 
-    def __init__(self, object_set: str) -> None:
+    def __init__(self, task) -> None:
         self.state: State | None = None
 
     def reset(self, scene, random_state: np.random.Generator) -> None:

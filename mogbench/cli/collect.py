@@ -18,12 +18,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--executor", default="auto", choices=("auto", "serial", "process", "ray"))
     p.add_argument("--ray-address", default=None, help="Ray cluster address (default: a local cluster)")
     p.add_argument("--first-seed", type=int, default=1000, help="first scene seed (>= 10; default 1000)")
+    p.add_argument("--backend", default="mujoco",
+                   help="cell to collect in: mujoco (default), real, or module:factory")
+    p.add_argument("--cell-config", default=None, metavar="FILE", help="real cell config (with --backend real)")
     p.add_argument("--max-per-scene", type=int, default=25, help="samples at most per scene before a new scene")
 
 
 def command_line(args: argparse.Namespace) -> str:
     return (f"python -m mogbench collect --policy {args.policy} --samples {args.samples} -o {args.out} "
-            f"--first-seed {args.first_seed} --max-per-scene {args.max_per_scene}")
+            f"--first-seed {args.first_seed} --max-per-scene {args.max_per_scene} --backend {args.backend}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -33,7 +36,8 @@ def run(args: argparse.Namespace) -> int:
 
     doc = collect_dataset(args.policy, args.samples, Path(args.out), workers=args.workers, executor=args.executor,
                           ray_address=args.ray_address, first_seed=args.first_seed,
-                          max_per_scene=args.max_per_scene, command=command_line(args),
+                          max_per_scene=args.max_per_scene, command=command_line(args), backend=args.backend,
+                          backend_options={"cell_config": args.cell_config} if args.cell_config else None,
                           progress=lambda m: print(m, flush=True))
     counts = doc["histogram"]["counts"]
     print(f"wrote {args.out}/dataset.npz: {doc['n_samples']} samples from {doc['n_scenes']} scenes "

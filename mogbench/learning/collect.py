@@ -67,6 +67,9 @@ class ChunkTask:
     max_per_scene: int = 25
     config: PlannerConfig = field(default_factory=PlannerConfig)
     object_set: str = "frictional"
+    backend: str = "mujoco"
+    """A ``mogbench.harness.backends`` name: mujoco, real, or module:factory."""
+    backend_options: tuple[tuple[str, object], ...] = ()
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -77,7 +80,7 @@ class ChunkTask:
     def key(self) -> dict:
         """What a stored chunk must match to be reused on resume."""
         return {"policy": self.policy, "scene_seed": self.scene_seed, "max_per_scene": self.max_per_scene,
-                "config": repr(self.config), "object_set": self.object_set}
+                "config": repr(self.config), "object_set": self.object_set, "backend": self.backend}
 
 
 def choose_grasp(state, groups, task: ChunkTask, rng: np.random.Generator):
@@ -103,11 +106,14 @@ def choose_grasp(state, groups, task: ChunkTask, rng: np.random.Generator):
     return plan.group, np.array(plan.grasp, dtype=float), plan.gamma, len(plan.tried[-1].cands)
 
 
-def make_backend(object_set: str):
+def make_backend(task: ChunkTask):
+    """The cell a chunk runs in, with the benchmark's noise (Uncertainty())
+    and the planner seeing the backend's state (no perception pipeline)."""
     from mogbench.backends.base import Uncertainty
-    from mogbench.backends.mujoco.backend import MujocoBackend
+    from mogbench.harness.backends import make_backend as harness_make_backend
 
-    return MujocoBackend(object_set=object_set, uncertainty=Uncertainty())
+    return harness_make_backend(task.backend, task.object_set, Uncertainty(), perception=False,
+                                options=dict(task.backend_options))
 
 
 def collect_chunk(task: ChunkTask) -> dict:
@@ -119,7 +125,7 @@ def collect_chunk(task: ChunkTask) -> dict:
     t0 = time.perf_counter()
     ss_backend, ss_policy = np.random.SeedSequence([task.scene_seed, _POLICY_CODE[task.policy]]).spawn(2)
     rng = np.random.default_rng(ss_policy)
-    backend = make_backend(task.object_set)
+    backend = make_backend(task)
     samples: list[GraspSample] = []
     try:
         backend.reset(generate_scene(task.scene_seed), np.random.default_rng(ss_backend))
@@ -182,6 +188,8 @@ def collect_dataset(
     config: PlannerConfig | None = None,
     command: str = "",
     progress: Callable[[str], None] = print,
+    backend: str = "mujoco",
+    backend_options: dict | None = None,
 ) -> dict:
     """Collect (or resume collecting) ``n_samples`` samples into ``out_dir``.
 
@@ -195,7 +203,8 @@ def collect_dataset(
         raise ConfigError(f"--samples must be >= 1, got {n_samples}")
     out_dir = Path(out_dir)
     config = config or PlannerConfig()
-    make = lambda seed: ChunkTask(policy, seed, max_per_scene, config)  # noqa: E731
+    opts = tuple(sorted((backend_options or {}).items()))
+    make = lambda seed: ChunkTask(policy, seed, max_per_scene, config, "frictional", backend, opts)  # noqa: E731
     chunks: dict[int, dict[str, np.ndarray]] = {}
     seed = first_seed
     t0 = time.perf_counter()
@@ -237,7 +246,7 @@ def collect_dataset(
         "schema": DATASET_SCHEMA, "name": out_dir.name, "policy": policy, "n_samples": int(len(cols["label"])),
         "histogram": {"classes": list(range(len(hist))), "counts": hist},
         "scene_seeds": [used[0], used[-1]], "n_scenes": len(used), "max_per_scene": max_per_scene,
-        "object_set": "frictional", "planner_config": repr(config), "uncertainty": repr(_uncertainty()),
+        "object_set": "frictional", "backend": backend, "planner_config": repr(config), "uncertainty": repr(_uncertainty()),
         "command": command, "sha256": sha,
         "wall_time_s": round(time.perf_counter() - t0, 1), "chunk_compute_s_this_run": round(collect_s, 1),
         "library_versions": library_versions(),
