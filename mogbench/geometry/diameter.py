@@ -73,17 +73,18 @@ def candidate_axes(v: np.ndarray, mu: float, n_samples: int) -> np.ndarray:
 def equilibrium_widths(v: np.ndarray, axes: np.ndarray, mu: float) -> np.ndarray:
     """Width of the polygon along each axis, or +inf where the parallel-jaw
     grasp along that axis is not a frictional equilibrium."""
-    s = axes @ v.T  # (m, n) coordinate along the closing axis
-    t = np.stack([-axes[:, 1], axes[:, 0]], axis=1) @ v.T  # along the jaw
+    # Vertices along axis 0: numpy reduces a short leading axis much faster.
+    s = v @ axes.T  # (n, m) coordinate along the closing axis
+    t = v @ np.stack([-axes[:, 1], axes[:, 0]], axis=1).T  # along the jaw
     scale = float(np.ptp(v, axis=0).max())
     tol = 1e-9 * scale
-    s_min, s_max = s.min(axis=1, keepdims=True), s.max(axis=1, keepdims=True)
-    width = (s_max - s_min)[:, 0]
+    s_min, s_max = s.min(axis=0), s.max(axis=0)
+    width = s_max - s_min
     on_a = s <= s_min + tol
     on_b = s >= s_max - tol
     inf = np.inf
-    a_lo, a_hi = np.where(on_a, t, inf).min(1), np.where(on_a, t, -inf).max(1)
-    b_lo, b_hi = np.where(on_b, t, inf).min(1), np.where(on_b, t, -inf).max(1)
+    a_lo, a_hi = np.where(on_a, t, inf).min(0), np.where(on_a, t, -inf).max(0)
+    b_lo, b_hi = np.where(on_b, t, inf).min(0), np.where(on_b, t, -inf).max(0)
     gap = np.maximum(0.0, np.maximum(b_lo - a_hi, a_lo - b_hi))
     ok = gap <= mu * width * (1 + 1e-9) + tol
     return np.where(ok, width, inf)

@@ -103,3 +103,16 @@ def min_width(v: np.ndarray) -> float:
 def rotate(v: np.ndarray, angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     return v @ np.array([[c, s], [-s, c]])
+
+
+def pad_vertices(polygons: list[np.ndarray], n_max: int) -> np.ndarray:
+    """Stack polygons into an (n, n_max, 2) array, padding each with copies of
+    its last vertex (the paper's padding rule, Sec. VII-C). A repeated vertex
+    is a zero-length edge, which leaves areas, extents and hulls unchanged."""
+    out = np.empty((len(polygons), n_max, 2))
+    for k, v in enumerate(polygons):
+        if len(v) > n_max:
+            raise InvalidPolygonError(f"polygon {k} has {len(v)} vertices, more than the maximum {n_max}")
+        out[k, : len(v)] = v
+        out[k, len(v) :] = v[-1]
+    return out

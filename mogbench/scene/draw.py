@@ -7,10 +7,14 @@ from pathlib import Path
 import numpy as np
 
 from mogbench.scene.format import ROBOT_BASE_XY, Scene
+from mogbench.grasp import Grasp
+from mogbench.gripper import ROBOTIQ_2F85
 from mogbench.state import State
 
 
-def draw_scene(scene: Scene, path: str | Path, state: State | None = None, title: str | None = None) -> None:
+def draw_scene(
+    scene: Scene, path: str | Path, state: State | None = None, title: str | None = None, grasp: Grasp | None = None
+) -> None:
     """Draw objects (coloured by cluster, labelled with cluster ids), the
     workspace outline and the robot base. ``state`` overrides the polygons."""
     import matplotlib
@@ -37,6 +41,17 @@ def draw_scene(scene: Scene, path: str | Path, state: State | None = None, title
             f"C{cl['id']}", cl["centre"], fontsize=8, color="navy", weight="bold", ha="center",
             xytext=(0, 14), textcoords="offset points",
         )
+    if grasp is not None:
+        g = ROBOTIQ_2F85
+        a, b = grasp.closing_axis, grasp.jaw_axis
+        c = np.array([grasp.x, grasp.y])
+        for sign in (1, -1):
+            inner = c + sign * a * g.max_opening / 2
+            outer = inner + sign * a * g.finger_thickness
+            jaw = np.array([inner - b * g.pad_width / 2, outer - b * g.pad_width / 2,
+                            outer + b * g.pad_width / 2, inner + b * g.pad_width / 2])
+            ax.add_patch(MplPolygon(jaw, closed=True, facecolor="none", edgecolor="red", linewidth=1.5))
+        ax.plot(*np.stack([c - a * g.max_opening / 2, c + a * g.max_opening / 2]).T, "r-", linewidth=0.8)
     ws = scene.workspace.outline()
     ax.plot(*np.vstack([ws, ws[:1]]).T, "k--", linewidth=1, label="workspace")
     ax.plot(*ROBOT_BASE_XY, "ks", markersize=10, label="UR5 base")

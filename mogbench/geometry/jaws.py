@@ -1,0 +1,123 @@
+"""Polygons seen from a parallel-jaw grasp, vectorised over candidates and
+Monte-Carlo samples.
+
+In the grasp frame of u = (x, y, theta), a point has coordinate ``u`` along
+the closing axis and ``w`` along the jaw. The region between the open jaws
+is S = {|u| <= opening/2, |w| <= pad_width/2}; each jaw occupies
+opening/2 <= |u| <= opening/2 + finger_thickness in the same band of w.
+
+Everything here reduces to one primitive: the extent along u of a convex
+polygon clipped to the band |w| <= pad_width/2 (``band_extents``). The
+clipped polygon is convex, so it meets a u-interval of the band exactly when
+its u-extent does -- which answers jaw collisions, the intersection-area
+condition A_i(0) > 0 and the multi-object grasp diameter h_0 without
+building any polygon.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def to_grasp_frame(
+    vertices: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Coordinates (u, w) of ``vertices`` (V, ..., 2) in the frames of grasps
+    whose x, y, theta broadcast against vertices[0, ..., 0].
+
+    The vertex axis comes first throughout this module: reductions over a
+    short trailing axis are an order of magnitude slower in numpy than
+    element-wise minima across a leading one."""
+    c, s = np.cos(theta), np.sin(theta)
+    dx = vertices[..., 0] - x
+    dy = vertices[..., 1] - y
+    return dx * c + dy * s, -dx * s + dy * c
+
+
+def band_extents(u: np.ndarray, w: np.ndarray, half_band: float) -> tuple[np.ndarray, np.ndarray]:
+    """u-extent (lo, hi) of each closed polygon, vertices along axis 0,
+    clipped to the band |w| <= half_band.
+
+    lo = +inf and hi = -inf where the polygon misses the band's interior."""
+    inf = np.inf
+    inside = np.abs(w) <= half_band
+    lo = np.where(inside, u, inf).min(axis=0)
+    hi = np.where(inside, u, -inf).max(axis=0)
+    u1 = np.roll(u, -1, axis=0)
+    w1 = np.roll(w, -1, axis=0)
+    dw = w1 - w
+    du = u1 - u
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for line in (half_band, -half_band):
+            crosses = (w - line) * (w1 - line) < 0  # strictly: dw != 0 follows
+            uc = u + (line - w) / dw * du
+            lo = np.minimum(lo, np.where(crosses, uc, inf).min(axis=0))
+            hi = np.maximum(hi, np.where(crosses, uc, -inf).max(axis=0))
+    # A polygon that only grazes the band edge has no area inside it.
+    grazes = (w.max(axis=0) <= -half_band) | (w.min(axis=0) >= half_band)
+    lo = np.where(grazes, inf, lo)
+    hi = np.where(grazes, -inf, hi)
+    return lo, hi
+
+
+def chord_extents(u: np.ndarray, w: np.ndarray, level: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """u-extent (lo, hi) of the chord cut by the line w = level from each
+    closed polygon (vertices along axis 0); lo > hi where the line misses.
+    ``level`` broadcasts against the polygons' batch shape."""
+    inf = np.inf
+    u1 = np.roll(u, -1, axis=0)
+    a = w - level
+    a1 = np.roll(a, -1, axis=0)
+    crosses = (a <= 0) != (a1 <= 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uc = u - a * (u1 - u) / (a1 - a)
+    lo = np.where(crosses, uc, inf).min(axis=0)
+    hi = np.where(crosses, uc, -inf).max(axis=0)
+    return lo, hi
+
+
+def areas_in_jaws(u: np.ndarray, w: np.ndarray, opening: float, pad_width: float, n_lines: int = 24) -> np.ndarray:
+    """Area of each polygon (vertices along axis 0) inside S, by the midpoint
+    rule over ``n_lines`` chords across the pad width. The chord length is
+    piecewise linear in w, so the error is second order in the line spacing:
+    below 1% of the area for the object set at 24 lines (0.9 mm apart)."""
+    step = pad_width / n_lines
+    levels = -pad_width / 2 + step * (np.arange(n_lines) + 0.5)
+    levels = levels.reshape((n_lines,) + (1,) * (u.ndim - 1))
+    lo, hi = chord_extents(u[:, None], w[:, None], levels)
+    length = np.minimum(hi, opening / 2) - np.maximum(lo, -opening / 2)
+    return np.clip(length, 0.0, None).sum(axis=0) * step
+
+
+def jaw_collisions(
+    vertices: np.ndarray, cands: np.ndarray, opening: float, pad_width: float, finger_thickness: float
+) -> np.ndarray:
+    """(K,) True where either open jaw of candidate k overlaps any polygon.
+
+    ``vertices``: (N, V, 2) padded polygons of every object on the table;
+    ``cands``: (K, 3) rows [x, y, theta]."""
+    if len(vertices) == 0 or len(cands) == 0:
+        return np.zeros(len(cands), dtype=bool)
+    # Broad phase: a jaw can only touch objects whose bounding circle meets
+    # the jaw's; the exact test runs on those (candidate, object) pairs only.
+    centre = vertices.mean(axis=1)  # (N, 2)
+    radius = np.linalg.norm(vertices - centre[:, None], axis=2).max(axis=1)
+    axis = np.stack([np.cos(cands[:, 2]), np.sin(cands[:, 2])], axis=1)
+    offset = opening / 2 + finger_thickness / 2
+    jaw_r = np.hypot(finger_thickness, pad_width) / 2
+    hit = np.zeros(len(cands), dtype=bool)
+    for sign in (1.0, -1.0):
+        jaw = cands[:, :2] + sign * offset * axis  # (K, 2)
+        dist = np.linalg.norm(jaw[:, None] - centre[None], axis=2)
+        kk, nn = np.nonzero(dist <= radius[None] + jaw_r)
+        if len(kk) == 0:
+            continue
+        v = vertices[nn].transpose(1, 0, 2)  # (V, P, 2)
+        u, w = to_grasp_frame(v, cands[kk, 0], cands[kk, 1], cands[kk, 2])
+        lo, hi = band_extents(u, w, pad_width / 2)
+        if sign > 0:
+            pair_hit = (hi > opening / 2) & (lo < opening / 2 + finger_thickness)
+        else:
+            pair_hit = (lo < -opening / 2) & (hi > -opening / 2 - finger_thickness)
+        hit[kk[pair_hit]] = True
+    return hit

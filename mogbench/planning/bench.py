@@ -1,0 +1,58 @@
+"""``mogbench bench planning``: planning time on the 10 benchmark scenes.
+
+Each benchmark scene is decluttered on paper: plan, remove the chosen
+group's objects from the state (as if the grasp had picked them all), plan
+again, until no grasp is found or ``--plans-per-scene`` plans were made. So
+the figures cover full scenes as well as sparse late-episode tables, like a
+real run, without any physics in the timing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+
+import numpy as np
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mu", type=float, default=0.5, help="friction of the necessary conditions")
+    p.add_argument("--mc", type=int, default=100, help="Monte-Carlo samples per candidate")
+    p.add_argument("--plans-per-scene", type=int, default=15)
+    p.add_argument("--seeds", type=int, default=10, help="benchmark scenes 0..N-1")
+
+
+def run_bench(args: argparse.Namespace) -> dict:
+    from mogbench.paths import benchmark_scene_path
+    from mogbench.planning.config import PlannerConfig
+    from mogbench.planning.mu_mog import plan_grasp
+    from mogbench.planning.scorers import IntersectionAreaScorer
+    from mogbench.scene.format import load_scene
+
+    config = PlannerConfig(mu=args.mu, n_mc=args.mc)
+    scorer = IntersectionAreaScorer(config.gripper)
+    times, candidates = [], 0
+    for seed in range(args.seeds):
+        state = load_scene(benchmark_scene_path(seed)).state()
+        rng = np.random.default_rng(seed)
+        plan_grasp(state, config, scorer, rng)  # warm caches and imports
+        for _ in range(args.plans_per_scene):
+            plan = plan_grasp(state, config, scorer, rng)
+            times.append(plan.planning_time_s)
+            candidates += sum(len(g.cands) for g in plan.tried)
+            if plan.grasp is None:
+                break
+            state = state.subset([i for i in state.ids if i not in plan.group])
+            if len(state) == 0:
+                break
+    t = np.array(times)
+    return {
+        "plans": len(t),
+        "median_ms": round(1e3 * float(np.median(t)), 2),
+        "p90_ms": round(1e3 * float(np.percentile(t, 90)), 2),
+        "mean_ms": round(1e3 * float(t.mean()), 2),
+        "candidate_evaluations_per_s": round(candidates / float(t.sum())),
+        "mc_condition_checks_per_s": round(candidates * config.n_mc / float(t.sum())),
+        "mc_samples": config.n_mc,
+        "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",
+    }

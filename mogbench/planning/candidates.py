@@ -1,0 +1,75 @@
+"""GenGraspCands of Alg. 2: N_p centres covering the group's convex hull
+uniformly, N_theta closing-axis orientations at each, minus every candidate
+whose open jaws would land on an object (in the group or not)."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from mogbench.geometry.jaws import jaw_collisions
+from mogbench.geometry.polygon import pad_vertices
+from mogbench.gripper import GripperSpec
+from mogbench.state import State
+
+N_V_MAX = 8
+"""N_v: the most vertices an object of the set has (paper Sec. VII-A (iv))."""
+
+
+def hull_cover_points(hull: np.ndarray, n_points: int) -> np.ndarray:
+    """``n_points`` points spread uniformly over a convex polygon.
+
+    A fine grid inside the hull is thinned by farthest-point sampling from the
+    point nearest the centroid: deterministic, and evenly spaced over the
+    hull's area rather than its bounding box."""
+    poly = shapely.Polygon(hull)
+    if poly.area <= 0:
+        return np.repeat(hull.mean(axis=0)[None], n_points, axis=0)
+    lo, hi = hull.min(axis=0), hull.max(axis=0)
+    step = np.sqrt(poly.area / (16 * n_points))
+    gx = np.arange(lo[0] + step / 2, hi[0], step)
+    gy = np.arange(lo[1] + step / 2, hi[1], step)
+    grid = np.stack(np.meshgrid(gx, gy), axis=-1).reshape(-1, 2)
+    grid = grid[shapely.contains_xy(poly, grid[:, 0], grid[:, 1])]
+    if len(grid) < n_points:
+        grid = np.vstack([grid, hull, [np.asarray(poly.centroid.coords[0])]])
+    centroid = np.asarray(poly.centroid.coords[0])
+    chosen = [int(np.argmin(np.linalg.norm(grid - centroid, axis=1)))]
+    d = np.linalg.norm(grid - grid[chosen[0]], axis=1)
+    for _ in range(n_points - 1):
+        k = int(np.argmax(d))
+        chosen.append(k)
+        d = np.minimum(d, np.linalg.norm(grid - grid[k], axis=1))
+    return grid[chosen]
+
+
+def gen_grasp_cands(
+    state: State, group: tuple[int, ...], gripper: GripperSpec, n_points: int = 25, n_theta: int = 12
+) -> np.ndarray:
+    """(K, 3) candidates [x, y, theta], K <= n_points * n_theta; theta is the
+    closing-axis direction, n_theta values evenly over [0, pi)."""
+    group_v = [state.by_id(i).vertices for i in group]
+    pts = np.vstack(group_v)
+    hull = np.asarray(shapely.convex_hull(shapely.MultiPoint(pts)).exterior.coords)[:-1] if len(group_v) else pts
+    if len(hull) < 3:
+        hull = pts
+    centres = hull_cover_points(hull, n_points)
+    thetas = np.arange(n_theta) * (np.pi / n_theta)
+    cands = np.column_stack(
+        [np.repeat(centres, n_theta, axis=0), np.tile(thetas, len(centres))]
+    )
+    # Broad phase: only objects that could reach a jaw of any candidate.
+    centre = centres.mean(axis=0)
+    spread = np.linalg.norm(centres - centre, axis=1).max()
+    reach = gripper.max_opening / 2 + gripper.finger_thickness + gripper.pad_width / 2
+    near = []
+    for o in state.objects:
+        radius = np.linalg.norm(o.vertices - o.vertices.mean(axis=0), axis=1).max()
+        if np.linalg.norm(o.vertices.mean(axis=0) - centre) <= spread + reach + radius:
+            near.append(o.vertices)
+    if near:
+        hit = jaw_collisions(
+            pad_vertices(near, max(N_V_MAX, max(len(v) for v in near))), cands, gripper.max_opening, gripper.pad_width, gripper.finger_thickness
+        )
+        cands = cands[~hit]
+    return cands

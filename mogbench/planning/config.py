@@ -1,0 +1,46 @@
+"""Parameters of the grasp planner, with the paper's values (Sec. VII-A)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mogbench.errors import PlanningError
+from mogbench.gripper import ROBOTIQ_2F85, GripperSpec
+
+FRICTIONAL_MU = 0.5
+"""mu of the frictional necessary conditions (paper Sec. VII-A (iii))."""
+FRICTIONLESS_MU = 0.01
+"""mu of the frictionless necessary conditions (paper Sec. VII-A (iii))."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    mu: float = FRICTIONAL_MU
+    """Lower bound on the friction coefficient used by the necessary conditions."""
+    n_points: int = 25
+    """N_p: grasp centres per group."""
+    n_theta: int = 12
+    """N_theta: closing-axis orientations per centre."""
+    n_mc: int = 100
+    """Monte-Carlo samples per candidate for gamma."""
+    sigma_u: tuple[float, float, float] = (0.002, 0.002, math.radians(2.0))
+    """Control noise std (x [m], y [m], theta [rad])."""
+    sigma_x: float = 0.002
+    """State noise std per object and axis [m] (a rigid translation of each object)."""
+    n_contact_samples: int = 5
+    """N_s: contact points sampled per edge for d*_f."""
+    max_group_size: int = 4
+    """N_g^max: a group keeps at most this many objects (the gripper's capacity)."""
+    single_object_only: bool = False
+    """Frictional SOG: plan for single-object groups only."""
+    gripper: GripperSpec = ROBOTIQ_2F85
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mu) and self.mu >= 0):
+            raise PlanningError(f"PlannerConfig.mu must be >= 0, got {self.mu}")
+        for name in ("n_points", "n_theta", "n_mc", "n_contact_samples", "max_group_size"):
+            if int(getattr(self, name)) < 1:
+                raise PlanningError(f"PlannerConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if any(s < 0 for s in (*self.sigma_u, self.sigma_x)):
+            raise PlanningError("PlannerConfig noise standard deviations must be >= 0")

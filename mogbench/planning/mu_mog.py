@@ -1,0 +1,150 @@
+"""mu-MOG (Alg. 2) and the group walk of the decluttering loop (Alg. 1)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mogbench.errors import PlanningError
+from mogbench.geometry.diameter import min_final_diameter
+from mogbench.grasp import Grasp
+from mogbench.planning.candidates import gen_grasp_cands
+from mogbench.planning.config import PlannerConfig
+from mogbench.planning.groups import create_obj_groups, rank_obj_groups
+from mogbench.planning.necessary_conds import min_group_diameter, necessary_conds_proba
+from mogbench.planning.scorers import Scorer
+from mogbench.state import State
+
+
+@dataclass(frozen=True)
+class GroupPlan:
+    """Everything mu-MOG computed for one group."""
+
+    group: tuple[int, ...]
+    cands: np.ndarray
+    """(K, 3) candidates [x, y, theta]."""
+    gamma: np.ndarray
+    """(K,) probability of satisfying the necessary conditions."""
+    score: np.ndarray
+    """(K,) scorer output (N_g or A_T)."""
+    h_star: float
+    best: int | None
+    """Index of argmax gamma * score, or None if that maximum is 0."""
+
+    @property
+    def grasp(self) -> Grasp | None:
+        if self.best is None:
+            return None
+        x, y, th = self.cands[self.best]
+        return Grasp(float(x), float(y), float(th)).normalized()
+
+    def to_json(self) -> dict:
+        return {
+            "group": list(self.group),
+            "h_star": round(self.h_star, 6),
+            "best": self.best,
+            "candidates": np.round(self.cands, 6).tolist(),
+            "gamma": np.round(self.gamma, 4).tolist(),
+            "score": np.round(self.score, 6).tolist(),
+        }
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The result of planning on one state."""
+
+    grasp: Grasp | None
+    group: tuple[int, ...]
+    gamma: float
+    score: float
+    planning_time_s: float
+    tried: tuple[GroupPlan, ...]
+    scorer: str
+
+    def to_json(self, with_candidates: bool = False) -> dict:
+        d = {
+            "grasp": None if self.grasp is None else self.grasp.to_json(),
+            "group": list(self.group),
+            "gamma": round(self.gamma, 4),
+            "score": round(self.score, 6),
+            "planning_time_s": round(self.planning_time_s, 6),
+            "scorer": self.scorer,
+            "groups_tried": len(self.tried),
+        }
+        if with_candidates:
+            d["tried"] = [g.to_json() for g in self.tried]
+        return d
+
+
+def mu_mog(
+    state: State,
+    group: tuple[int, ...],
+    config: PlannerConfig,
+    scorer: Scorer,
+    random_state: np.random.Generator,
+    d_star: dict[int, float] | None = None,
+) -> GroupPlan:
+    """Alg. 2: candidates, their gamma and score, and argmax gamma * score.
+
+    ``d_star`` caches d*_f per object id across the groups of one plan."""
+    h_star = group_min_final_diameter(state, group, config, d_star)
+    if h_star > config.gripper.max_opening:
+        # h_0 never exceeds the opening, so no candidate can satisfy the
+        # diameter condition: gamma = 0 for all, without generating any.
+        empty = np.zeros((0, 3))
+        return GroupPlan(group, empty, np.zeros(0), np.zeros(0), h_star, None)
+    cands = gen_grasp_cands(state, group, config.gripper, config.n_points, config.n_theta)
+    gamma = necessary_conds_proba(state, group, cands, config, random_state, h_star=h_star)
+    score = np.asarray(scorer.score(state, group, cands), dtype=float) if len(cands) else np.zeros(0)
+    if score.shape != gamma.shape:
+        raise PlanningError(f"scorer {scorer.name!r} returned shape {score.shape} for {len(cands)} candidates")
+    best = None
+    if len(cands):
+        k = int(np.argmax(gamma * score))
+        if gamma[k] * score[k] > 0:
+            best = k
+    return GroupPlan(group, cands, gamma, score, h_star, best)
+
+
+def group_min_final_diameter(
+    state: State, group: tuple[int, ...], config: PlannerConfig, d_star: dict[int, float] | None = None
+) -> float:
+    """h*_f of the group, reusing d*_f of objects already seen in this plan."""
+    if d_star is None:
+        return min_group_diameter(state, group, config.mu, config.n_contact_samples)
+    for i in group:
+        if i not in d_star:
+            d_star[i] = min_final_diameter(state.by_id(i).vertices, config.mu, config.n_contact_samples)
+    return float(sum(d_star[i] for i in group))
+
+
+def plan_grasp(
+    state: State,
+    config: PlannerConfig,
+    scorer: Scorer,
+    random_state: np.random.Generator,
+    groups: list[tuple[int, ...]] | None = None,
+) -> Plan:
+    """Alg. 1, lines 3-6: walk the ranked groups and return the first robust
+    grasp found. ``groups`` overrides CreateObjGroups (data collection picks
+    its own group). With ``config.single_object_only`` only singletons are
+    tried (Frictional SOG)."""
+    t0 = time.perf_counter()
+    if groups is None:
+        groups = create_obj_groups(state, config.gripper, config.max_group_size)
+        if config.single_object_only:
+            groups = [g for g in groups if len(g) == 1]
+        groups = rank_obj_groups(groups)
+    tried: list[GroupPlan] = []
+    d_star: dict[int, float] = {}
+    for group in groups:
+        gp = mu_mog(state, group, config, scorer, random_state, d_star)
+        tried.append(gp)
+        if gp.best is not None:
+            return Plan(
+                gp.grasp, group, float(gp.gamma[gp.best]), float(gp.score[gp.best]),
+                time.perf_counter() - t0, tuple(tried), scorer.name,
+            )
+    return Plan(None, (), 0.0, 0.0, time.perf_counter() - t0, tuple(tried), scorer.name)
