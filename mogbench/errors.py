@@ -44,3 +44,7 @@ class ResultsError(MogbenchError, ValueError):
 
 class SafetyError(MogbenchError, RuntimeError):
     """The physical backend refused or aborted a motion for safety reasons."""
+
+
+class PerceptionError(MogbenchError, ValueError):
+    """An image cannot be turned into a state (wrong shape or type, bad calibration)."""
