@@ -16,12 +16,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--combined-with", action="append", default=[], metavar="DIR",
                    help="another dataset whose held-out part joins the combined test set (repeatable)")
     p.add_argument("--frame", default="grasp", choices=("grasp", "world"), help="feature frame (docs/learning.md)")
+    p.add_argument("--unit-m", type=float, default=1.0, help="length unit of the vertex features in metres (default 1)")
 
 
 def command_line(args: argparse.Namespace) -> str:
     extra = "".join(f" --combined-with {d}" for d in args.combined_with)
     return (f"python -m mogbench train --data {args.data} -o {args.out} --seed {args.seed} "
-            f"--test-fraction {args.test_fraction:g} --frame {args.frame}{extra}")
+            f"--test-fraction {args.test_fraction:g} --frame {args.frame} --unit-m {args.unit_m:g}{extra}")
 
 
 def _line(name: str, acc: dict) -> str:
@@ -39,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     if not 0.0 < args.test_fraction < 1.0:
         raise ConfigError(f"--test-fraction must be in (0, 1), got {args.test_fraction}")
     rep = train_from_dataset(Path(args.data), Path(args.out), seed=args.seed, test_fraction=args.test_fraction,
-                             spec=FeatureSpec(frame=args.frame),
+                             spec=FeatureSpec(frame=args.frame, unit_m=args.unit_m),
                              combined_with=tuple(Path(d) for d in args.combined_with), command=command_line(args))
     print(f"wrote {args.out}: trained on {rep['dataset']['n_samples'] - rep['held_out']['n']} samples "
           f"in {rep['train_seconds']:.1f} s")

@@ -174,5 +174,38 @@ def train_from_dataset(
                                                                  np.concatenate(ns)).to_json()}
     from mogbench.io import write_json_atomic
 
+    from mogbench.io import write_text_atomic
+
     write_json_atomic(out_dir / "report.json", report)
+    write_text_atomic(out_dir / "README.md", model_readme(report))
     return report
+
+
+def _acc_row(name: str, acc: dict) -> str:
+    per = " | ".join("-" if v is None else f"{100 * v:.1f}%" for v in acc["per_class"].values())
+    return f"| {name} | {acc['n']} | {100 * acc['overall']:.1f}% | {per} |"
+
+
+def model_readme(report: dict) -> str:
+    """A human-readable record of how a model was made and how good it is."""
+    ds = report["dataset"]
+    lines = [
+        f"# MOG-Net model `{report['model']}`", "",
+        "Produced by (see docs/learning.md):", "", "```",
+        ds.get("command") or "(dataset command not recorded)", report["command"], "```", "",
+        f"Dataset: {ds['n_samples']} samples, policy `{ds.get('policy')}`, sha256 `{ds['sha256']}`.", "",
+        "| N_g (objects grasped) | " + " | ".join(str(c) for c in range(len(ds["histogram"]))) + " |",
+        "|---" * (len(ds["histogram"]) + 1) + "|",
+        "| samples | " + " | ".join(str(n) for n in ds["histogram"]) + " |", "",
+        f"Split and initialisation seed {report['seed']}; trained in {report['train_seconds']} s.", "",
+        "| test set | n | accuracy | " + " | ".join(f"class {c}" for c in report["held_out"]["per_class"]) + " |",
+        "|---" * (3 + len(report["held_out"]["per_class"])) + "|",
+        _acc_row("train (80%)", report["train"]), _acc_row("held-out 20%", report["held_out"]),
+    ]
+    if "combined_test" in report:
+        lines.append(_acc_row("combined test", report["combined_test"]))
+        lines += ["", "Combined test set: the held-out 20% of " + " and ".join(
+            f"`{d}`" for d in report["combined_test"]["datasets"]) + " (same seed)."]
+    lines += ["", "Per-class figures are the recall of each true class. Full figures, confusion matrices: "
+              "`report.json`; weights and provenance: `model.json`, `weights.npz`.", ""]
+    return "\n".join(lines)
