@@ -8,6 +8,8 @@ the tests put this directory on PYTHONPATH."""
 
 from __future__ import annotations
 
+import os
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,7 +77,22 @@ class ToyWorld:
         self.closed += 1
 
 
+class SlowToyWorld(ToyWorld):
+    """The toy world taking real time per attempt (TOY_DELAY_S), to be killed mid-run."""
+
+    def __init__(self, *args, delay_s: float, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.delay_s = delay_s
+
+    def execute(self, grasp: Grasp) -> Outcome:
+        time.sleep(self.delay_s)
+        return super().execute(grasp)
+
+
 def make_backend(object_set: str, uncertainty: Uncertainty, perception: bool = False, **options) -> ToyWorld:
+    delay = float(os.environ.get("TOY_DELAY_S", "0"))
+    if delay > 0:
+        return SlowToyWorld(object_set, uncertainty, perception, delay_s=delay, **options)
     return ToyWorld(object_set, uncertainty, perception, **options)
 
 

@@ -20,10 +20,12 @@ CONSECUTIVE_FAILURES = "consecutive_failures"
 NO_GRASP = "no_grasp"
 TERMINATIONS = (CLEARED, TIME_LIMIT, ATTEMPT_CAP, CONSECUTIVE_FAILURES, NO_GRASP)
 
-# Fields measured on the wall clock: they differ from run to run, so they are
-# left out when records from different executors are compared.
-MEASURED_FIELDS = frozenset({"planning_time_s", "planner_reported_time_s", "episode_time_start_s", "episode_time_end_s",
-                             "wall_time_s", "harness_overhead_s"})
+# Fields measured on the wall clock (planning time, and what depends on it:
+# the episode clock and picks per hour) differ from run to run; everything
+# else is a pure function of the episode's specification. Comparisons of runs
+# across executors leave these out.
+MEASURED_FIELDS = frozenset({"planning_time_s", "episode_time_start_s", "episode_time_end_s", "picks_per_hour",
+                             "wall_time_s"})
 
 
 @dataclass(frozen=True)

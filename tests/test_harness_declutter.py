@@ -1,0 +1,100 @@
+"""The decluttering loop against the toy world: termination, caps, records."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from test_harness_doubles import ATTEMPT_TIME_S, OBSERVE_TIME_S, MissPlanner, NearestPlanner, NoGraspPlanner, ToyWorld, toy_scene
+
+from mogbench.backends.base import Backend, Uncertainty
+from mogbench.harness.declutter import Limits, declutter
+from mogbench.harness.records import ATTEMPT_CAP, CLEARED, CONSECUTIVE_FAILURES, NO_GRASP, TIME_LIMIT
+from mogbench.harness.seeding import episode_rngs
+
+
+def _run(planner, limits=Limits(), world=None, seed=1, n=6):
+    world = world or ToyWorld("frictional", Uncertainty())
+    rngs = episode_rngs("toy", seed)
+    return world, declutter(world, planner, toy_scene(n), limits, rngs.world, rngs.planner)
+
+
+def test_toy_world_obeys_backend_protocol():
+    assert isinstance(ToyWorld("frictional", Uncertainty()), Backend)
+
+
+def test_clears_the_table_and_accounts_for_every_object():
+    world, rec = _run(NearestPlanner())
+    assert rec.termination == CLEARED
+    assert world.objects_on_table() == 0 and rec.objects_on_table_end == 0
+    assert sorted(rec.in_box + rec.left_table) == list(range(6))
+    executed = [a for a in rec.attempts if a.executed]
+    assert sum(a.n_in_box for a in executed) == len(rec.in_box)
+    # robot clock: one observation and one execution per attempt
+    assert rec.robot_time_s == pytest.approx(len(executed) * (ATTEMPT_TIME_S + OBSERVE_TIME_S))
+    assert rec.attempts[-1].cleared_after == len(rec.in_box)
+
+
+def test_objects_that_leave_the_table_are_not_cleared():
+    world = ToyWorld("low-friction", Uncertainty(), p_pick=0.3, p_fall=0.6)
+    _, rec = _run(NearestPlanner(), world=world, seed=3)
+    assert rec.left_table, "this seed should drop objects off the table"
+    assert rec.termination == CLEARED
+    assert len(rec.in_box) == 6 - len(rec.left_table)
+    assert not set(rec.in_box) & set(rec.left_table)
+
+
+def test_consecutive_failures_end_a_stuck_episode():
+    _, rec = _run(MissPlanner(), Limits(max_consecutive_failures=4))
+    assert rec.termination == CONSECUTIVE_FAILURES
+    assert len(rec.attempts) == 4 and all(a.executed and a.n_in_box == 0 for a in rec.attempts)
+
+
+def test_no_grasp_ends_after_a_few_replans_without_executing():
+    _, rec = _run(NoGraspPlanner(), Limits(max_consecutive_no_grasp=3))
+    assert rec.termination == NO_GRASP
+    assert len(rec.attempts) == 3 and not any(a.executed for a in rec.attempts)
+    assert all(a.outcome is None and a.grasp is None for a in rec.attempts)
+
+
+def test_attempt_cap_counts_executed_attempts():
+    _, rec = _run(MissPlanner(), Limits(max_attempts=3, max_consecutive_failures=100))
+    assert rec.termination == ATTEMPT_CAP and len(rec.attempts) == 3
+
+
+def test_time_limit_is_checked_on_robot_plus_planning_time():
+    # Each attempt costs 12.5 s of robot time: the 3rd starts at 25 s < 30 s, the 4th would start at 37.5 s.
+    _, rec = _run(MissPlanner(), Limits(time_limit_s=30.0, max_consecutive_failures=100))
+    assert rec.termination == TIME_LIMIT and len(rec.attempts) == 3
+
+
+def test_record_is_complete_and_json_serialisable():
+    _, rec = _run(NearestPlanner())
+    doc = json.loads(json.dumps(rec.to_json()))
+    a = doc["attempts"][0]
+    for key in ("observed", "plan", "grasp", "planning_time_s", "outcome", "execution_time_s",
+                "robot_time_start_s", "robot_time_end_s", "episode_time_start_s", "episode_time_end_s"):
+        assert key in a
+    assert len(a["observed"]) == 6 and a["plan"]["group"] == [0]
+    assert a["robot_time_end_s"] - a["robot_time_start_s"] == pytest.approx(ATTEMPT_TIME_S + OBSERVE_TIME_S)
+    times = [(x["robot_time_start_s"], x["robot_time_end_s"]) for x in doc["attempts"]]
+    assert all(e0 <= s1 for (_, e0), (s1, _) in zip(times, times[1:]))
+
+
+def test_same_seed_same_episode_different_seed_different_noise():
+    unc = Uncertainty(0.002, 0.002, 0.0)
+    grasps = lambda rec: [a.grasp for a in rec.attempts]  # noqa: E731
+    _, a = _run(NearestPlanner(), world=ToyWorld("frictional", unc), seed=5)
+    _, b = _run(NearestPlanner(), world=ToyWorld("frictional", unc), seed=5)
+    _, c = _run(NearestPlanner(), world=ToyWorld("frictional", unc), seed=6)
+    assert grasps(a) == grasps(b) and a.in_box == b.in_box
+    assert grasps(a) != grasps(c)
+
+
+def test_observed_state_is_what_the_backend_showed():
+    world = ToyWorld("frictional", Uncertainty(0.01, 0.0, 0.0))
+    _, rec = _run(NearestPlanner(), world=world)
+    v = np.array(rec.attempts[0].observed[0]["vertices"])
+    true = toy_scene().objects[0].vertices
+    assert not np.allclose(v, true, atol=1e-4)  # perturbed by sigma_x, not the true state
