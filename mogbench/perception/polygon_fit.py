@@ -29,10 +29,14 @@ class PolygonFitConfig:
     """N_v of the paper: the most vertices an object has."""
     min_turn_deg: float = 5.0
     """A fitted corner turning less than this is a straight edge."""
-    min_edge_px: float = 2.0
+    min_edge_px: float = 3.0
     """Fitted edges shorter than this are chamfers of the digitised hull at a
     sharp corner (the object set's shortest edge is 4.4 mm, ~4 px)."""
-    edge_trim_px: float = 1.0
+    merge_rms_px: float = 0.18
+    """Two edges whose points fit one line this well are one edge (a straight
+    edge's sub-pixel boundary ripples by ~0.1 px; the sharpest real corner
+    leaves >= 0.3 px)."""
+    edge_trim_px: float = 1.5
     """Boundary pixels this close to a corner are left out of the line fits."""
 
 
@@ -42,34 +46,31 @@ def _hull_indices(points: np.ndarray) -> np.ndarray:
     return np.sort(idx)
 
 
-def _removal_costs(hull: np.ndarray, keep: list[int]) -> np.ndarray:
-    """For each kept hull vertex, the largest distance of the hull vertices it
-    spans to the chord that would replace it."""
-    k = len(keep)
-    costs = np.empty(k)
-    n = len(hull)
-    for i in range(k):
-        a, b = keep[i - 1], keep[(i + 1) % k]
-        span = (np.arange(a + 1, b + (n if b <= a else 0)) % n) if k > 1 else np.arange(n)
-        pa, pb = hull[a], hull[b]
-        d = pb - pa
-        nd = np.linalg.norm(d)
-        if nd < 1e-9:
-            costs[i] = 0.0
-            continue
-        q = hull[span] - pa
-        costs[i] = np.abs(q[:, 0] * d[1] - q[:, 1] * d[0]).max() / nd if len(span) else 0.0
-    return costs
+def _removal_cost(hull: np.ndarray, keep: list[int], i: int) -> float:
+    """How far the outline moves if kept vertex i goes: the largest distance
+    of the hull vertices it spans to the chord that replaces it."""
+    k, n = len(keep), len(hull)
+    a, b = keep[i - 1], keep[(i + 1) % k]
+    span = np.arange(a + 1, b + (n if b <= a else 0)) % n
+    d = hull[b] - hull[a]
+    nd = float(np.hypot(d[0], d[1]))
+    if nd < 1e-9 or not len(span):
+        return 0.0
+    q = hull[span] - hull[a]
+    return float(np.abs(q[:, 0] * d[1] - q[:, 1] * d[0]).max()) / nd
 
 
 def _decimate(hull: np.ndarray, tol: float, max_vertices: int) -> list[int]:
     keep = list(range(len(hull)))
+    costs = [_removal_cost(hull, keep, i) for i in range(len(keep))]
     while len(keep) > 3:
-        costs = _removal_costs(hull, keep)
         i = int(np.argmin(costs))
         if costs[i] > tol and len(keep) <= max_vertices:
             break
-        del keep[i]
+        del keep[i], costs[i]
+        k = len(keep)
+        for j in ((i - 1) % k, i % k):
+            costs[j] = _removal_cost(hull, keep, j)
     return keep
 
 
@@ -132,7 +133,7 @@ def fit_polygon(contour: np.ndarray, sample_px: float = 1.0, config: PolygonFitC
     points = contour.reshape(-1, 2).astype(float)
     hull = points[_hull_indices(points)]
     # Cheap first pass: Douglas-Peucker keeps every vertex the greedy pass could want.
-    if len(hull) > 24:
+    if len(hull) > 12:
         dp = cv2.approxPolyDP(hull.reshape(-1, 1, 2).astype(np.float32), 0.3 * config.merge_tol_px, True).reshape(-1, 2)
         hull = dp.astype(float)
     keep = _decimate(hull, config.merge_tol_px, config.max_vertices)
@@ -158,7 +159,39 @@ def fit_polygon(contour: np.ndarray, sample_px: float = 1.0, config: PolygonFitC
             corners = np.delete(verts, int(np.argmin(turns)), axis=0)
             lines = _fit_lines(points, corners, config.edge_trim_px, orientation, sample_px)
         else:
-            return verts
+            rms = _merged_rms(points, verts, config.edge_trim_px)
+            if rms.min() >= config.merge_rms_px:
+                return verts
+            corners = np.delete(verts, int(np.argmin(rms)), axis=0)
+            lines = _fit_lines(points, corners, config.edge_trim_px, orientation, sample_px)
+
+
+def _merged_rms(points: np.ndarray, verts: np.ndarray, trim: float) -> np.ndarray:
+    """For each vertex, the RMS distance of the boundary points of its two
+    edges to the single line that fits them best: small when the vertex is a
+    ripple on a straight edge rather than a corner."""
+    k = len(verts)
+    out = np.full(k, np.inf)
+    for i in range(k):
+        a, b = verts[i - 1], verts[(i + 1) % k]
+        d = b - a
+        length = np.linalg.norm(d)
+        if length < 2 * trim + 1e-9:
+            continue
+        u = d / length
+        rel = points - a
+        t = rel @ u
+        off = rel @ np.array([-u[1], u[0]])
+        # Points of the two edges: within the chord's span and near the path a -> v -> b.
+        v = verts[i]
+        reach = abs((v - a) @ np.array([-u[1], u[0]])) + 1.0
+        sel = (t >= trim) & (t <= length - trim) & (np.abs(off) <= reach)
+        p = points[sel]
+        if len(p) < 6:
+            continue
+        c = p - p.mean(axis=0)
+        out[i] = float(np.linalg.svd(c, compute_uv=False)[-1] / np.sqrt(len(p)))
+    return out
 
 
 def _nearest(a: np.ndarray, b: np.ndarray) -> np.ndarray:
