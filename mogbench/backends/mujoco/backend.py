@@ -1,0 +1,263 @@
+"""``MujocoBackend``: the simulated UR5 + 2F-85 cell behind the Backend
+protocol. Physics decides what a grasp picks; the planner sees the true
+state perturbed by sigma_x (or what perception recovers from a render), and
+the executed grasp is the commanded one perturbed by sigma_u.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from mogbench.backends.base import Observation, Outcome, Uncertainty
+from mogbench.camera import D435_OVERHEAD
+from mogbench.errors import BackendError, ConfigError
+from mogbench.geometry.polygon import polygon_centroid
+from mogbench.grasp import Grasp
+from mogbench.scene.format import ROBOT_BASE_XY, Scene
+from mogbench.state import ObjectState, State
+
+from . import materials
+from .kinematics import IKError
+from .outcome import ObjectPlacement, classify, on_table
+from .pick import Cell, run_pick_cycle
+from .timing import DEFAULT_TIME_MODEL, TimeModel
+from .world import ARM_LINKS, build_world, render_overhead
+
+WORKSPACE_MARGIN_M = 0.03
+"""Grasp centres may lie this far outside the scene's workspace (objects at
+its edge have grasps beyond it); farther out is refused."""
+RECORD_HZ = 15.0
+
+Poses = dict[str, tuple[np.ndarray, np.ndarray]]
+
+
+class MujocoBackend:
+    name = "mujoco"
+
+    def __init__(
+        self,
+        object_set: str = "frictional",
+        uncertainty: Uncertainty = Uncertainty(),
+        perception: bool = False,
+        record: bool = False,
+        time_model: TimeModel = DEFAULT_TIME_MODEL,
+        grip_force: float = materials.GRIP_FORCE_N,
+    ) -> None:
+        self.material = materials.object_material(object_set)
+        for f in ("sigma_x", "sigma_u_xy", "sigma_u_theta"):
+            v = getattr(uncertainty, f)
+            if not (math.isfinite(v) and v >= 0):
+                raise ConfigError(f"uncertainty {f} must be a non-negative number, got {v!r}")
+        self.object_set = object_set
+        self.uncertainty = uncertainty
+        self.perception = perception
+        self.record = record
+        self.time_model = time_model
+        self.grip_force = grip_force
+        self._cell: Cell | None = None
+        self._trajectory: list[tuple[float, Poses]] = []
+
+    # --- Backend protocol ------------------------------------------------------------------
+
+    def reset(self, scene: Scene, random_state: np.random.Generator) -> None:
+        model, handles = build_world(scene, self.object_set)
+        data = mujoco.MjData(model)
+        self.scene, self.model, self.data, self.h = scene, model, data, handles
+        self._rng = random_state
+        self._cell = Cell(model, data, handles, ROBOT_BASE_XY, self.time_model, self.grip_force, self._record_sample)
+        self._cell.record_every = max(1, round(1.0 / RECORD_HZ / model.opt.timestep))
+        try:
+            self._cell.place_arm(self._cell.home_q())
+        except IKError as e:
+            raise BackendError(f"the UR5 cannot reach its home pose above the box: {e}") from None
+        self._robot_time = 0.0
+        self._pending_perception = 0.0
+        self._trajectory = []
+        self._recording = False
+        # prism vertices (top and bottom) in each body frame, to read outlines back
+        self._local = {}
+        for o in scene.objects:
+            c = polygon_centroid(o.vertices)
+            loc = o.vertices - c
+            self._local[o.id] = np.vstack(
+                [np.column_stack([loc, np.full(len(loc), z)]) for z in (-o.height / 2, o.height / 2)]
+            )
+        self._pose_bodies = {"table": model.body("table").id, "box": model.body("box").id}
+        self._pose_bodies.update({f"obj_{i}": handles.object_body[i] for i in handles.object_ids})
+        self._pose_bodies.update({n: model.body(n).id for n in ARM_LINKS})
+
+    def observe(self) -> Observation:
+        self._require()
+        image = None
+        if self.perception:
+            from mogbench.perception import recover_state
+
+            image = render_overhead(self.model, self.data, D435_OVERHEAD)
+            height = max(o.height for o in self.scene.objects)
+            state = recover_state(image, D435_OVERHEAD, height)
+        else:
+            state = self._perturbed(self.true_state())
+        dt = self.time_model.perception_s
+        self._robot_time += dt
+        self._pending_perception += dt
+        return Observation(state=state, image=image, perception_time_s=dt)
+
+    def execute(self, grasp: Grasp) -> Outcome:
+        cell = self._require()
+        commanded = Grasp(float(grasp[0]), float(grasp[1]), float(grasp[2]))
+        perception_s, self._pending_perception = self._pending_perception, 0.0
+        self._trajectory = []
+        if not all(math.isfinite(v) for v in commanded):
+            return self._no_motion(commanded, None, perception_s, f"grasp {tuple(commanded)} is not finite")
+        ws = self.scene.workspace
+        if not (
+            ws.x[0] - WORKSPACE_MARGIN_M <= commanded.x <= ws.x[1] + WORKSPACE_MARGIN_M
+            and ws.y[0] - WORKSPACE_MARGIN_M <= commanded.y <= ws.y[1] + WORKSPACE_MARGIN_M
+        ):
+            return self._no_motion(
+                commanded,
+                None,
+                perception_s,
+                f"grasp centre ({commanded.x:.3f}, {commanded.y:.3f}) is outside the workspace "
+                f"x {list(ws.x)}, y {list(ws.y)}",
+            )
+        u = self.uncertainty
+        noise = self._rng.normal(0.0, 1.0, 3) * np.array([u.sigma_u_xy, u.sigma_u_xy, u.sigma_u_theta])
+        executed = Grasp(commanded.x + noise[0], commanded.y + noise[1], commanded.theta + noise[2])
+        before = ObjectPlacement.read(self.data, self.h)
+        snapshot = _copy_data(self.model, self.data)
+        t0 = float(self.data.time)
+        self._attempt_t0 = (self._robot_time, t0)
+        self._recording = self.record
+        if self._recording:
+            self._record_sample(self.data)
+        try:
+            log = run_pick_cycle(cell, executed)
+        except IKError as e:
+            self._recording = False
+            return self._no_motion(commanded, executed, perception_s, f"unreachable: {e}")
+        finally:
+            self._recording = False
+        motion_s = float(self.data.time) - t0
+        self._robot_time += motion_s
+        extra: dict = {"motion_s": round(motion_s, 4), "perception_s": round(perception_s, 4)}
+        extra["phases"] = [(name, round(t - t0, 4)) for name, t in log.phases]
+        if log.abort is not None and log.abort.kind == "unstable":
+            # The world after a blow-up is meaningless: go back to the state before the attempt.
+            mujoco.mj_copyData(self.data, self.model, snapshot)
+            after = before
+        else:
+            after = ObjectPlacement.read(self.data, self.h)
+        cls = classify(before, after, self.h)
+        failure = None
+        if not cls.in_box:
+            if log.abort is not None:
+                failure = log.abort.reason
+            elif not log.lifted:
+                closed = log.final_opening_m is not None and log.final_opening_m < 0.001
+                failure = "jaws closed on nothing" if closed else "nothing was lifted"
+            else:
+                failure = f"dropped object(s) {list(log.lifted)} before the box"
+        elif log.abort is not None:
+            extra["abort"] = log.abort.reason
+        return Outcome(
+            in_box=cls.in_box,
+            execution_time_s=motion_s + perception_s,
+            failure=failure,
+            left_table=cls.left_table,
+            pushed=cls.pushed,
+            toppled=cls.toppled,
+            final_opening_m=log.final_opening_m,
+            commanded=commanded,
+            executed=executed,
+            extra=extra,
+        )
+
+    def objects_on_table(self) -> int:
+        self._require()
+        return len(self._on_table_ids())
+
+    def robot_time_s(self) -> float:
+        return self._robot_time if self._cell is not None else 0.0
+
+    def close(self) -> None:
+        self._cell = None
+        self.model = self.data = None  # type: ignore[assignment]
+
+    # --- beyond the protocol: state, replay -------------------------------------------------
+
+    def true_state(self) -> State:
+        """The objects on the table as they are, outlines from their poses
+        (the convex hull of the projected prism, so a toppled one is right too)."""
+        self._require()
+        from shapely import MultiPoint
+
+        objs = []
+        for oid in self._on_table_ids():
+            b = self.h.object_body[oid]
+            r = self.data.xmat[b].reshape(3, 3)
+            pts = self._local[oid] @ r.T + self.data.xpos[b]
+            hull = MultiPoint(pts[:, :2]).convex_hull
+            objs.append(ObjectState(oid, np.asarray(hull.exterior.coords)[:-1]))
+        return State(tuple(objs))
+
+    def body_poses(self) -> Poses:
+        """World pose (pos, quat w-x-y-z) of the table, box, objects, arm links and gripper."""
+        self._require()
+        return {n: (self.data.xpos[b].copy(), self.data.xquat[b].copy()) for n, b in self._pose_bodies.items()}
+
+    def last_trajectory(self) -> list[tuple[float, Poses]]:
+        """(robot time, body poses) sampled at ~15 Hz during the last execute()
+        when the backend was made with record=True; otherwise empty."""
+        return list(self._trajectory)
+
+    def render(self) -> np.ndarray:
+        self._require()
+        return render_overhead(self.model, self.data, D435_OVERHEAD)
+
+    # --- internals -------------------------------------------------------------------------
+
+    def _require(self) -> Cell:
+        if self._cell is None:
+            raise BackendError("MujocoBackend: call reset(scene, random_state) first")
+        return self._cell
+
+    def _on_table_ids(self) -> list[int]:
+        h = self.h
+        pos = self.data.xpos[[h.object_body[i] for i in h.object_ids]]
+        heights = np.array([h.object_height[i] for i in h.object_ids])
+        return [i for i, on in zip(h.object_ids, on_table(pos, heights)) if on]
+
+    def _perturbed(self, state: State) -> State:
+        s = self.uncertainty.sigma_x
+        if s == 0:
+            return state
+        shifts = self._rng.normal(0.0, s, (len(state), 2))
+        return State(tuple(ObjectState(o.id, o.vertices + d) for o, d in zip(state.objects, shifts)))
+
+    def _no_motion(self, commanded: Grasp, executed: Grasp | None, perception_s: float, reason: str) -> Outcome:
+        return Outcome(
+            in_box=(),
+            execution_time_s=perception_s,
+            failure=reason,
+            commanded=commanded,
+            executed=executed,
+            extra={"motion_s": 0.0, "perception_s": round(perception_s, 4)},
+        )
+
+    def _record_sample(self, data: mujoco.MjData) -> None:
+        if not self._recording:
+            return
+        t_robot, t_sim = self._attempt_t0
+        t = t_robot + float(data.time) - t_sim
+        poses = {n: (data.xpos[b].copy(), data.xquat[b].copy()) for n, b in self._pose_bodies.items()}
+        self._trajectory.append((t, poses))
+
+
+def _copy_data(model: mujoco.MjModel, data: mujoco.MjData) -> mujoco.MjData:
+    snap = mujoco.MjData(model)
+    mujoco.mj_copyData(snap, model, data)
+    return snap

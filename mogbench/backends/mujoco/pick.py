@@ -1,0 +1,319 @@
+"""The pick cycle of Sec. VII-A, run in the simulated cell: move above the
+grasp pose, lower until just above the table, close the jaws, lift, move over
+the packing box, open. Every phase has a deadline; the arm only ever follows
+servo references and the gripper only ever gets actuator commands.
+
+What the attempt did is read afterwards from the simulation state alone
+(``outcome.py``). A phase that meets trouble (jaw landing on an object,
+numerical blow-up, deadline) ends the attempt with a stated reason.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from mogbench.grasp import Grasp
+from mogbench.gripper import ROBOTIQ_2F85
+
+from .kinematics import IKError, Pose, forward_kinematics, solve_ik, top_down_rotation
+from .timing import TimeModel
+from .trajectory import JointTrajectory, hold, move_linear
+from .world import BOX_CENTRE, WorldHandles
+
+PAD_BOTTOM_OFFSET = 0.16
+"""Flange to pad bottom along the tool axis [m] (site ``pad_bottom`` in the MJCF)."""
+HOME_SEED = np.array([-math.pi / 2, -1.6, 1.6, -1.57, -1.57, 0.0])
+"""Elbow up, wrist down: the branch every pick stays in."""
+CHECK_EVERY = 10
+"""Steps between event checks (20 ms)."""
+MAX_OBJECT_SPEED = 5.0
+"""[m/s] faster than anything in a pick can move an object: a blow-up."""
+
+
+class PickAborted(Exception):
+    """A phase stopped the attempt; ``reason`` says why."""
+
+    def __init__(self, reason: str, kind: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.kind = kind
+
+
+@dataclass
+class PickLog:
+    """What happened along the cycle, for the outcome and for replay."""
+
+    phases: list[tuple[str, float]] = field(default_factory=list)
+    """(phase name, robot time at its end) in order."""
+    final_opening_m: float | None = None
+    lifted: tuple[int, ...] = ()
+    """Objects above the table at the end of the lift."""
+    abort: PickAborted | None = None
+
+
+def flange_pose(base_xy: tuple[float, float], x: float, y: float, theta: float, pad_z: float) -> Pose:
+    """Flange pose in the robot base frame for a top-down gripper whose pad
+    bottom is at height pad_z above the table."""
+    return Pose(np.array([x - base_xy[0], y - base_xy[1], pad_z + PAD_BOTTOM_OFFSET]), top_down_rotation(theta))
+
+
+class Cell:
+    """Drives one compiled world through pick cycles."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        handles: WorldHandles,
+        base_xy: tuple[float, float],
+        time_model: TimeModel,
+        grip_force: float,
+        recorder: Callable[[mujoco.MjData], None] | None = None,
+        record_every: int = 33,
+    ) -> None:
+        self.model, self.data, self.h = model, data, handles
+        self.base_xy = base_xy
+        self.tm = time_model
+        self.recorder = recorder
+        self.record_every = record_every
+        self.set_grip_force(grip_force)
+        self.obj_qpos = np.array([handles.object_qpos[i] for i in handles.object_ids])
+        self.obj_dof = np.array([handles.object_dof[i] for i in handles.object_ids])
+        self._steps = 0
+
+    # --- configuration ---------------------------------------------------------------------
+
+    def set_grip_force(self, force: float) -> None:
+        lo, hi = ROBOTIQ_2F85.grip_force_range
+        if not lo <= force <= hi:
+            from mogbench.errors import ConfigError
+
+            raise ConfigError(f"grip force {force} N is outside the 2F-85's {lo:g}-{hi:g} N")
+        self.model.actuator_forcerange[self.h.gripper_act] = (-force, force)
+
+    def home_q(self) -> np.ndarray:
+        """Above the box, jaws along x: where every pick starts and ends."""
+        tm = self.tm
+        return solve_ik(flange_pose(self.base_xy, *BOX_CENTRE, 0.0, tm.transit_height + 0.0), HOME_SEED)
+
+    def place_arm(self, q: np.ndarray) -> None:
+        """Put the arm at q at rest with the jaws open (used at reset only)."""
+        d, h = self.data, self.h
+        d.qpos[h.arm_qpos] = q
+        d.qvel[h.arm_dof] = 0.0
+        d.qpos[h.finger_qpos] = 0.0
+        d.ctrl[h.arm_pos_act] = q
+        d.ctrl[h.arm_vel_act] = 0.0
+        d.ctrl[h.gripper_act] = 0.0
+        mujoco.mj_forward(self.model, d)
+
+    # --- state read-outs -------------------------------------------------------------------
+
+    def arm_q(self) -> np.ndarray:
+        return self.data.qpos[self.h.arm_qpos].copy()
+
+    def ref_q(self) -> np.ndarray:
+        """The servo reference: plan from here, not from the measured q, so
+        that tracking error never accumulates over a cycle."""
+        return self.data.ctrl[self.h.arm_pos_act].copy()
+
+    def opening(self) -> float:
+        return float(ROBOTIQ_2F85.max_opening - self.data.qpos[self.h.finger_qpos].sum())
+
+    def closure(self) -> float:
+        return float(self.data.qpos[self.h.finger_qpos].sum())
+
+    # --- the servo loop --------------------------------------------------------------------
+
+    def _check_sane(self, phase: str) -> None:
+        d = self.data
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            raise PickAborted(f"simulation unstable during {phase}: NaN in the state", "unstable")
+        for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL):
+            if d.warning[w].number > 0:
+                raise PickAborted(f"simulation unstable during {phase}: MuJoCo warning {w.name}", "unstable")
+        for w in (mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL):
+            if d.warning[w].number > 0:
+                raise PickAborted(f"simulation overflow during {phase}: MuJoCo warning {w.name}", "unstable")
+        if len(self.obj_dof):
+            v = d.qvel[self.obj_dof[:, None] + np.arange(3)]
+            fast = np.linalg.norm(v, axis=1) > MAX_OBJECT_SPEED
+            if fast.any():
+                oid = self.h.object_ids[int(np.argmax(fast))]
+                raise PickAborted(f"simulation unstable during {phase}: object {oid} flew off", "unstable")
+
+    def run(
+        self,
+        phase: str,
+        traj: JointTrajectory,
+        gripper_ref: np.ndarray | float,
+        watch: Callable[[], str | None] | None = None,
+        stop_when: Callable[[], bool] | None = None,
+    ) -> None:
+        """Servo along ``traj`` with the gripper target ``gripper_ref`` (a
+        constant or one value per step). Every CHECK_EVERY steps the state is
+        checked; ``watch`` may return a reason to abort, ``stop_when`` ends the
+        phase early (successfully)."""
+        m, d, h = self.model, self.data, self.h
+        n = len(traj.q)
+        ctrl = np.empty((n, m.nu))
+        ctrl[:] = d.ctrl
+        ctrl[:, h.arm_pos_act] = traj.q
+        ctrl[:, h.arm_vel_act] = traj.qd
+        ctrl[:, h.gripper_act] = gripper_ref
+        record, every = self.recorder, self.record_every
+        for k in range(n):
+            d.ctrl[:] = ctrl[k]
+            mujoco.mj_step(m, d)
+            self._steps += 1
+            if record is not None and self._steps % every == 0:
+                record(d)
+            if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
+                self._check_sane(phase)
+                if watch is not None:
+                    reason = watch()
+                    if reason is not None:
+                        raise PickAborted(reason, "blocked")
+                if stop_when is not None and stop_when():
+                    break
+
+    # --- watchers --------------------------------------------------------------------------
+
+    def jaw_on_object(self) -> str | None:
+        """A gripper geom pressing down on an object's top (contact normal
+        within 45 deg of vertical) during the descent: the jaw came down on it."""
+        d, h = self.data, self.h
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if g1 in h.gripper_geoms and g2 in h.object_geom_to_id:
+                oid = h.object_geom_to_id[g2]
+            elif g2 in h.gripper_geoms and g1 in h.object_geom_to_id:
+                oid = h.object_geom_to_id[g1]
+            else:
+                continue
+            if abs(c.frame[2]) > math.cos(math.radians(45)):
+                return f"jaw came down on object {oid} during the descent"
+        return None
+
+    def lifted_objects(self, min_z: float = 0.03) -> tuple[int, ...]:
+        z = self.data.qpos[self.obj_qpos + 2]
+        return tuple(i for i, zi in zip(self.h.object_ids, z) if zi > min_z + self.h.object_height[i] / 2)
+
+
+def choose_theta(q_ref: np.ndarray, theta: float) -> float:
+    """theta and theta + pi are the same parallel-jaw grasp; take the one
+    that turns the wrist least from where it is."""
+    pose_theta = math.atan2(forward_kinematics(q_ref).rot[1, 0], forward_kinematics(q_ref).rot[0, 0])
+    best = theta
+    best_d = math.inf
+    for cand in (theta, theta + math.pi, theta - math.pi):
+        dd = abs((cand - pose_theta + math.pi) % (2 * math.pi) - math.pi)
+        if dd < best_d:
+            best, best_d = cand, dd
+    # keep the wrist near its current winding: express best relative to pose_theta
+    return pose_theta + ((best - pose_theta + math.pi) % (2 * math.pi) - math.pi)
+
+
+def run_pick_cycle(cell: Cell, grasp: Grasp) -> PickLog:
+    """Run the cycle for an executed grasp. Raises IKError before any motion
+    if a waypoint is unreachable; other trouble is recorded in the log."""
+    tm, d = cell.tm, cell.data
+    log = PickLog()
+    dt = cell.model.opt.timestep
+    q0 = cell.ref_q()
+    start = forward_kinematics(q0)
+    theta = choose_theta(q0, grasp.theta)
+    above = flange_pose(cell.base_xy, grasp.x, grasp.y, theta, tm.pregrasp_height)
+    at = flange_pose(cell.base_xy, grasp.x, grasp.y, theta, tm.grasp_clearance)
+    home = forward_kinematics(q0)
+    # Plan the motions to the grasp before moving: an unreachable grasp must not move the arm.
+    to_above = move_linear(q0, start, above, tm.transit_limits(), dt)
+    descend = move_linear(to_above.q_end, above, at, tm.approach_limits(), dt)
+    grip_open = 0.0
+
+    def mark(name: str) -> None:
+        log.phases.append((name, float(d.time)))
+
+    try:
+        cell.run("transit to the grasp", to_above, grip_open)
+        mark("transit")
+        cell.run("descent", descend, grip_open, watch=cell.jaw_on_object)
+        mark("descent")
+    except PickAborted as e:
+        log.abort = e
+        if e.kind == "blocked":
+            _retreat(cell, home, log)
+        return log
+    try:
+        # Close: ramp the target at the set speed to fully closed; the force
+        # limit of the actuator is the grip force once the jaws stall.
+        full = ROBOTIQ_2F85.max_opening
+        c0 = cell.closure()
+        n_ramp = max(1, math.ceil((full - c0) / tm.gripper_close_speed / dt))
+        ramp = np.linspace(c0, full, n_ramp + 1)[1:]
+        stall = _StallDetector(cell)
+        n_close = n_ramp + math.ceil(0.5 / dt)  # deadline: the ramp plus 0.5 s
+        ref = np.concatenate([ramp, np.full(n_close - n_ramp, full)])
+        cell.run("closing", hold(descend.q_end, n_close * dt, dt), ref, stop_when=stall)
+        cell.run("closing", hold(descend.q_end, tm.grip_settle_s, dt), full)
+        mark("close")
+        lift_to = flange_pose(cell.base_xy, grasp.x, grasp.y, theta, tm.transit_height)
+        lift = move_linear(descend.q_end, at, lift_to, tm.approach_limits(), dt)
+        cell.run("lift", lift, full)
+        mark("lift")
+        log.final_opening_m = cell.opening()
+        log.lifted = cell.lifted_objects()
+        to_box = move_linear(lift.q_end, lift_to, home, tm.transit_limits(), dt)
+        cell.run("transit to the box", to_box, full)
+        mark("transit to box")
+        n_open = max(1, math.ceil(full / tm.gripper_open_speed / dt))
+        opening = np.linspace(full, 0.0, n_open + 1)[1:]
+        cell.run("release", hold(to_box.q_end, n_open * dt, dt), opening)
+        cell.run("release", hold(to_box.q_end, tm.release_settle_s, dt), 0.0)
+        mark("release")
+    except IKError as e:
+        log.abort = PickAborted(f"unreachable during the pick: {e}", "unreachable")
+    except PickAborted as e:
+        log.abort = e
+    return log
+
+
+def _retreat(cell: Cell, home: Pose, log: PickLog) -> None:
+    """After a protective stop in the descent: straight up, then home."""
+    dt = cell.model.opt.timestep
+    try:
+        q = cell.ref_q()
+        here = forward_kinematics(q)
+        up = Pose(here.pos + np.array([0.0, 0.0, cell.tm.pregrasp_height]), here.rot)
+        lift = move_linear(q, here, up, cell.tm.approach_limits(), dt)
+        cell.run("retreat", lift, 0.0)
+        back = move_linear(lift.q_end, up, home, cell.tm.transit_limits(), dt)
+        cell.run("retreat", back, 0.0)
+        log.phases.append(("retreat", float(cell.data.time)))
+    except (IKError, PickAborted):
+        pass
+
+
+class _StallDetector:
+    """True once the jaws have stopped moving for 60 ms (on objects or closed)."""
+
+    def __init__(self, cell: Cell) -> None:
+        self.cell = cell
+        self.last = cell.closure()
+        self.still = 0
+        self.checks = 0
+
+    def __call__(self) -> bool:
+        c = self.cell.closure()
+        moved = abs(c - self.last)
+        self.last = c
+        self.checks += 1
+        # 0.2 mm per check = 10 mm/s: well below the slowest closing speed
+        self.still = self.still + 1 if moved < 2e-4 else 0
+        return self.checks > 3 and self.still >= 3

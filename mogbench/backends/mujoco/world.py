@@ -1,0 +1,361 @@
+"""The simulated cell, built with MuJoCo's MjSpec from a scene file: the
+table, the UR5 + 2F-85 at ``ROBOT_BASE_XY``, the packing box, the overhead
+D435-like camera, and every object as an extruded convex prism with its own
+mass and friction.
+
+Collision bits (contype / conaffinity): static world 1 / 2|4, objects 2 /
+1|2|4, gripper 4 / 2. So objects meet everything, the gripper meets objects,
+table and box, and the arm links (visual only) and the gripper's own parts
+meet nothing; no contact is computed that cannot matter.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from mogbench.camera import D435_OVERHEAD, CameraSpec
+from mogbench.errors import BackendError
+from mogbench.geometry.polygon import polygon_area, polygon_centroid
+from mogbench.gripper import ROBOTIQ_2F85
+from mogbench.paths import UR5_ROBOTIQ_DIR
+from mogbench.scene.format import ROBOT_BASE_XY, Scene, SceneObject
+from mogbench.state import ObjectState
+
+from . import materials
+
+ARM_MJCF = UR5_ROBOTIQ_DIR / "ur5_2f85.xml"
+TIMESTEP = 0.002
+
+# Table top: z = 0, covering the workspace, the robot base and the box.
+TABLE_X = (-0.55, 0.75)
+TABLE_Y = (-0.75, 0.45)
+TABLE_THICKNESS = 0.04
+
+# Packing box beside the robot, outside the camera's view of the table
+# (which ends at y = -0.38) and 0.43 m from the base axis.
+BOX_CENTRE = (0.42, -0.50)
+BOX_INNER = (0.20, 0.16)
+BOX_WALL = 0.005
+BOX_HEIGHT = 0.08
+
+ACRYLIC_DENSITY = 1190.0
+DEFAULT_HEIGHT = 0.02
+
+ARM_JOINTS = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+ARM_LINKS = (
+    "ur5_base",
+    "shoulder_link",
+    "upper_arm_link",
+    "forearm_link",
+    "wrist_1_link",
+    "wrist_2_link",
+    "wrist_3_link",
+    "gripper_base",
+    "left_finger",
+    "right_finger",
+)
+GRIPPER_GEOMS = ("housing", "left_finger_link", "left_pad", "right_finger_link", "right_pad")
+
+# Ten saturated, well-separated hues (HSV hue in degrees, S = 0.85, V = 0.9),
+# for colour segmentation against the light-grey table.
+PALETTE_HUES = (0, 30, 55, 95, 140, 175, 205, 235, 275, 315)
+TABLE_RGBA = (0.80, 0.80, 0.80, 1.0)
+BOX_RGBA = (0.30, 0.29, 0.28, 1.0)
+CONTACT_GAP_FOR_NEIGHBOURS = 0.015
+
+
+def _hsv_to_rgb(h: float, s: float, v: float) -> tuple[float, float, float]:
+    import colorsys
+
+    return colorsys.hsv_to_rgb(h / 360.0, s, v)
+
+
+PALETTE = tuple((*_hsv_to_rgb(h, 0.85, 0.9), 1.0) for h in PALETTE_HUES)
+
+
+def object_colours(objects: Sequence[SceneObject | ObjectState]) -> dict[int, tuple[float, ...]]:
+    """A palette colour per object id such that objects closer than 15 mm
+    differ: greedy colouring in id order, each object taking the first
+    palette entry, counted from ``id % 10``, that no earlier neighbour uses.
+    Deterministic in the scene (ids and outlines)."""
+    import shapely
+
+    objs = sorted(objects, key=lambda o: o.id)
+    polys = [shapely.Polygon(o.vertices) for o in objs]
+    tree = shapely.STRtree(polys)
+    colour_of: dict[int, int] = {}
+    for k, o in enumerate(objs):
+        near = tree.query(polys[k], predicate="dwithin", distance=CONTACT_GAP_FOR_NEIGHBOURS)
+        used = {colour_of[objs[j].id] for j in near if objs[j].id in colour_of}
+        for step in range(len(PALETTE)):
+            c = (o.id + step) % len(PALETTE)
+            if c not in used:
+                break
+        colour_of[o.id] = c
+    return {i: PALETTE[c] for i, c in colour_of.items()}
+
+
+def configure_options(spec: mujoco.MjSpec) -> None:
+    """Solver settings under which object friction decides what is held
+    (checked in tests/test_mujoco_friction.py): elliptic cones with
+    impratio 10, 2 ms steps, Newton, multi-contact (on by default in MuJoCo
+    >= 3.3), and sleeping for the resting clutter."""
+    opt = spec.option
+    opt.timestep = TIMESTEP
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.impratio = 10.0
+    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    opt.iterations = 50
+    opt.ls_iterations = 50  # fewer let the Newton line search stop early and launch small prisms
+    opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
+
+
+def _prism_vertices(local: np.ndarray, height: float) -> list[float]:
+    top = np.column_stack([local, np.full(len(local), height / 2)])
+    bottom = np.column_stack([local, np.full(len(local), -height / 2)])
+    return np.vstack([bottom, top]).ravel().tolist()
+
+
+def add_prisms(
+    spec: mujoco.MjSpec,
+    objects: Sequence[SceneObject | ObjectState],
+    friction: float,
+    *,
+    height: float = DEFAULT_HEIGHT,
+    colours: dict[int, tuple[float, ...]] | None = None,
+    asleep: bool = True,
+) -> dict[int, str]:
+    """Add each object as a free body ``obj_<id>`` holding one extruded
+    convex prism resting on z = 0, with the object's friction at top
+    priority. ``ObjectState`` entries (an observed state) get ``height`` and
+    the mass of acrylic; ``SceneObject`` entries keep their own. With
+    ``asleep`` the bodies start asleep (they are at rest), so untouched
+    clutter costs nothing until something wakes it. Returns id -> body name."""
+    if not friction > 0:
+        raise BackendError(f"object friction must be positive, got {friction!r}")
+    colours = colours if colours is not None else object_colours(objects)
+    _ensure_matte(spec)
+    names: dict[int, str] = {}
+    for o in objects:
+        h = float(getattr(o, "height", height))
+        v = np.asarray(o.vertices, float)
+        c = polygon_centroid(v)
+        mass = float(getattr(o, "mass", polygon_area(v) * h * ACRYLIC_DENSITY))
+        mesh = spec.add_mesh()
+        mesh.name = f"prism_{o.id}"
+        mesh.uservert = _prism_vertices(v - c, h)
+        body = spec.worldbody.add_body()
+        body.name = f"obj_{o.id}"
+        body.pos = [c[0], c[1], h / 2]
+        if asleep:
+            body.sleep = mujoco.mjtSleepPolicy.mjSLEEP_INIT
+        body.add_freejoint().name = f"obj_{o.id}_free"
+        g = body.add_geom()
+        g.name = f"obj_{o.id}"
+        g.type = mujoco.mjtGeom.mjGEOM_MESH
+        g.meshname = mesh.name
+        g.mass = mass
+        g.friction = [friction, materials.TORSIONAL_FRICTION, materials.ROLLING_FRICTION]
+        g.priority = materials.OBJECT_PRIORITY
+        g.condim = 3
+        g.solref = list(materials.CONTACT_SOLREF)
+        g.solimp = list(materials.CONTACT_SOLIMP)
+        g.contype, g.conaffinity = 2, 1 | 2 | 4
+        g.rgba = list(colours.get(o.id, PALETTE[o.id % len(PALETTE)]))
+        g.material = "matte"
+        names[o.id] = body.name
+    return names
+
+
+def _add_static_box(body: mujoco.MjsBody, name: str, half: Sequence[float], pos: Sequence[float], rgba) -> None:
+    g = body.add_geom()
+    g.name = name
+    g.type = mujoco.mjtGeom.mjGEOM_BOX
+    g.size = list(half)
+    g.pos = list(pos)
+    g.rgba = list(rgba)
+    g.friction = [materials.TABLE_MU, 0.005, 0.0001]
+    g.contype, g.conaffinity = 1, 2 | 4
+    g.material = "matte"
+
+
+def add_table_and_box(spec: mujoco.MjSpec) -> None:
+    table = spec.worldbody.add_body()
+    table.name = "table"
+    cx, cy = (TABLE_X[0] + TABLE_X[1]) / 2, (TABLE_Y[0] + TABLE_Y[1]) / 2
+    half = ((TABLE_X[1] - TABLE_X[0]) / 2, (TABLE_Y[1] - TABLE_Y[0]) / 2, TABLE_THICKNESS / 2)
+    _add_static_box(table, "table_top", half, (cx, cy, -TABLE_THICKNESS / 2), TABLE_RGBA)
+    box = spec.worldbody.add_body()
+    box.name = "box"
+    box.pos = [BOX_CENTRE[0], BOX_CENTRE[1], 0.0]
+    ix, iy = BOX_INNER[0] / 2, BOX_INNER[1] / 2
+    w, hz = BOX_WALL / 2, BOX_HEIGHT / 2
+    _add_static_box(box, "box_floor", (ix + BOX_WALL, iy + BOX_WALL, w), (0, 0, w), BOX_RGBA)
+    for k, (sx, sy, px, py) in enumerate(
+        [(w, iy + BOX_WALL, ix + w, 0), (w, iy + BOX_WALL, -ix - w, 0), (ix, w, 0, iy + w), (ix, w, 0, -iy - w)]
+    ):
+        _add_static_box(box, f"box_wall_{k}", (sx, sy, hz), (px, py, hz), BOX_RGBA)
+
+
+def add_camera_and_lights(spec: mujoco.MjSpec, camera: CameraSpec = D435_OVERHEAD) -> None:
+    """The overhead camera (MuJoCo cameras look along their -z with +y up,
+    so the identity orientation gives image right = world +x, up = +y) and
+    a shadowless overhead light, so that top faces are evenly lit."""
+    cam = spec.worldbody.add_camera()
+    cam.name = "overhead"
+    cam.pos = list(camera.position)
+    cam.fovy = camera.fovy_deg
+    spec.visual.global_.offwidth = max(camera.width, 640)
+    spec.visual.global_.offheight = max(camera.height, 480)
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.0, 0.0, 0.0]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    light = spec.worldbody.add_light()
+    light.name = "overhead_light"
+    light.pos = [0.0, 0.0, 2.0]
+    light.dir = [0.0, 0.0, -1.0]
+    light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    light.castshadow = False
+    light.diffuse = [0.65, 0.65, 0.65]
+    light.specular = [0.0, 0.0, 0.0]
+    _ensure_matte(spec)
+
+
+def _ensure_matte(spec: mujoco.MjSpec) -> None:
+    if spec.material("matte") is None:
+        mat = spec.add_material()
+        mat.name = "matte"
+        mat.specular = 0.0
+        mat.shininess = 0.0
+        mat.reflectance = 0.0
+
+
+def _check_gripper_matches_spec(model: mujoco.MjModel) -> None:
+    """The MJCF pads must be the pads of ``mogbench.gripper``."""
+    g = ROBOTIQ_2F85
+    pad = model.geom("left_pad")
+    jr = model.jnt_range[model.joint("left_finger").id]
+    checks = {
+        "pad_width": (2 * pad.size[1], g.pad_width),
+        "pad_height": (2 * pad.size[2], g.pad_height),
+        "max_opening": (2 * (abs(pad.pos[0]) - pad.size[0]), g.max_opening),
+        "finger travel": (2 * jr[1], g.max_opening),
+    }
+    for what, (got, want) in checks.items():
+        if abs(got - want) > 1e-6:
+            raise BackendError(f"{ARM_MJCF}: gripper {what} is {got:.4f} m but mogbench.gripper says {want:.4f} m")
+
+
+@dataclass(frozen=True)
+class WorldHandles:
+    """Indices into the compiled model, so the step loop never looks names up."""
+
+    object_ids: tuple[int, ...]
+    object_body: dict[int, int]
+    object_qpos: dict[int, int]
+    """Address of each object's free joint in qpos."""
+    object_dof: dict[int, int]
+    object_height: dict[int, float]
+    object_geom_to_id: dict[int, int]
+    with_arm: bool
+    arm_qpos: np.ndarray
+    arm_dof: np.ndarray
+    finger_qpos: np.ndarray
+    arm_pos_act: np.ndarray
+    arm_vel_act: np.ndarray
+    gripper_act: int
+    gripper_geoms: frozenset[int]
+    tcp_site: int
+    pad_bottom_site: int
+    camera: int
+
+
+def build_spec(scene: Scene, object_set: str, with_arm: bool = True) -> mujoco.MjSpec:
+    material = materials.object_material(object_set)
+    if with_arm:
+        spec = mujoco.MjSpec.from_file(str(ARM_MJCF))
+        spec.body("ur5_base").pos = [ROBOT_BASE_XY[0], ROBOT_BASE_XY[1], 0.0]
+    else:
+        spec = mujoco.MjSpec()
+    spec.modelname = "mogbench_cell"
+    configure_options(spec)
+    add_camera_and_lights(spec)
+    add_table_and_box(spec)
+    add_prisms(spec, scene.objects, material.mu)
+    return spec
+
+
+def build_world(scene: Scene, object_set: str, with_arm: bool = True) -> tuple[mujoco.MjModel, WorldHandles]:
+    """Compile the cell for ``scene`` with the named object set."""
+    spec = build_spec(scene, object_set, with_arm)
+    try:
+        model = spec.compile()
+    except ValueError as e:
+        raise BackendError(f"{scene.source}: MuJoCo could not build the world: {e}") from None
+    return model, world_handles(model, scene, with_arm)
+
+
+def world_handles(model: mujoco.MjModel, scene: Scene, with_arm: bool) -> WorldHandles:
+    ids = tuple(o.id for o in scene.objects)
+    body = {i: model.body(f"obj_{i}").id for i in ids}
+    jnt = {i: model.body_jntadr[body[i]] for i in ids}
+    if with_arm:
+        _check_gripper_matches_spec(model)
+        arm_qpos = np.array([model.jnt_qposadr[model.joint(j).id] for j in ARM_JOINTS])
+        arm_dof = np.array([model.jnt_dofadr[model.joint(j).id] for j in ARM_JOINTS])
+        finger_qpos = np.array([model.jnt_qposadr[model.joint(j).id] for j in ("left_finger", "right_finger")])
+        pos_act = np.array([model.actuator(f"{j}_pos").id for j in ARM_JOINTS])
+        vel_act = np.array([model.actuator(f"{j}_vel").id for j in ARM_JOINTS])
+        grip, tcp, pad = model.actuator("gripper").id, model.site("tcp").id, model.site("pad_bottom").id
+        ggeoms = frozenset(model.geom(g).id for g in GRIPPER_GEOMS)
+    else:
+        arm_qpos = arm_dof = finger_qpos = pos_act = vel_act = np.zeros(0, int)
+        grip = tcp = pad = -1
+        ggeoms = frozenset()
+    return WorldHandles(
+        object_ids=ids,
+        object_body=body,
+        object_qpos={i: int(model.jnt_qposadr[jnt[i]]) for i in ids},
+        object_dof={i: int(model.jnt_dofadr[jnt[i]]) for i in ids},
+        object_height={o.id: float(o.height) for o in scene.objects},
+        object_geom_to_id={int(model.body_geomadr[body[i]]): i for i in ids},
+        with_arm=with_arm,
+        arm_qpos=arm_qpos,
+        arm_dof=arm_dof,
+        finger_qpos=finger_qpos,
+        arm_pos_act=pos_act,
+        arm_vel_act=vel_act,
+        gripper_act=grip,
+        gripper_geoms=ggeoms,
+        tcp_site=tcp,
+        pad_bottom_site=pad,
+        camera=model.camera("overhead").id,
+    )
+
+
+_RENDERERS: dict[int, tuple[mujoco.MjModel, mujoco.Renderer]] = {}
+
+
+def render_overhead(model: mujoco.MjModel, data: mujoco.MjData, camera: CameraSpec = D435_OVERHEAD) -> np.ndarray:
+    """(H, W, 3) uint8 colour image from the ``overhead`` camera. Works
+    headless with MUJOCO_GL=egl; one renderer is kept per model."""
+    key = id(model)
+    entry = _RENDERERS.get(key)
+    if entry is None or entry[0] is not model:
+        for k, (_, r) in list(_RENDERERS.items()):
+            r.close()
+            del _RENDERERS[k]
+        try:
+            renderer = mujoco.Renderer(model, height=camera.height, width=camera.width)
+        except Exception as e:  # GL context creation errors come in several types
+            raise BackendError(f"cannot render the overhead camera (set MUJOCO_GL=egl on a headless machine): {e}") from None
+        _RENDERERS[key] = (model, renderer)
+    renderer = _RENDERERS[key][1]
+    renderer.update_scene(data, camera="overhead")
+    return renderer.render().copy()
