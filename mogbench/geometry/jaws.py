@@ -76,17 +76,27 @@ def chord_extents(u: np.ndarray, w: np.ndarray, level: np.ndarray) -> tuple[np.n
     return lo, hi
 
 
-def areas_in_jaws(u: np.ndarray, w: np.ndarray, opening: float, pad_width: float, n_lines: int = 24) -> np.ndarray:
-    """Area of each polygon (vertices along axis 0) inside S, by the midpoint
-    rule over ``n_lines`` chords across the pad width. The chord length is
-    piecewise linear in w, so the error is second order in the line spacing:
-    below 1% of the area for the object set at 24 lines (0.9 mm apart)."""
-    step = pad_width / n_lines
-    levels = -pad_width / 2 + step * (np.arange(n_lines) + 0.5)
-    levels = levels.reshape((n_lines,) + (1,) * (u.ndim - 1))
-    lo, hi = chord_extents(u[:, None], w[:, None], levels)
-    length = np.minimum(hi, opening / 2) - np.maximum(lo, -opening / 2)
-    return np.clip(length, 0.0, None).sum(axis=0) * step
+def areas_in_jaws(u: np.ndarray, w: np.ndarray, opening: float, pad_width: float) -> np.ndarray:
+    """Exact area of each polygon (vertices along axis 0) inside S.
+
+    The area is the integral over w in the pad band of the chord length
+    clipped to |u| <= opening/2. That integrand is linear between the
+    breakpoints -- the vertices' w, the w where an edge crosses u =
+    +-opening/2, and the band edges -- so the midpoint rule on each interval
+    between sorted breakpoints is exact (and never samples a discontinuity)."""
+    half_u, half_w = opening / 2, pad_width / 2
+    u1, w1 = np.roll(u, -1, axis=0), np.roll(w, -1, axis=0)
+    breaks = [w]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for edge in (half_u, -half_u):
+            t = (edge - u) / (u1 - u)
+            breaks.append(np.where((t > 0) & (t < 1), w + t * (w1 - w), w))
+    band = np.broadcast_to(np.array([-half_w, half_w]).reshape((2,) + (1,) * (u.ndim - 1)), (2,) + u.shape[1:])
+    b = np.sort(np.clip(np.concatenate(breaks + [band]), -half_w, half_w), axis=0)
+    mid, width = (b[1:] + b[:-1]) / 2, np.diff(b, axis=0)
+    lo, hi = chord_extents(u[:, None], w[:, None], mid)
+    length = np.minimum(hi, half_u) - np.maximum(lo, -half_u)
+    return (np.clip(length, 0.0, None) * width).sum(axis=0)
 
 
 def jaw_collisions(

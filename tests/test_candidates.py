@@ -1,0 +1,32 @@
+import numpy as np
+import shapely
+
+from mogbench.gripper import ROBOTIQ_2F85 as G
+from mogbench.planning.candidates import gen_grasp_cands, hull_cover_points
+from tests.conftest import make_state, square
+
+
+def test_cover_points_lie_in_the_hull_and_spread_out():
+    hull = square(0.0, 0.0, 0.04)
+    pts = hull_cover_points(hull, 25)
+    assert pts.shape == (25, 2)
+    assert shapely.contains_xy(shapely.Polygon(hull).buffer(1e-9), pts[:, 0], pts[:, 1]).all()
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=2) + np.eye(25)
+    assert d.min() > 0.04 / 10  # no clumping: a 5x5 lattice would have 8 mm spacing
+
+
+def test_candidates_are_np_times_ntheta_when_nothing_is_near():
+    st = make_state(square(0.0, 0.0, 0.02))
+    cands = gen_grasp_cands(st, (0,), G, n_points=25, n_theta=12)
+    assert cands.shape == (300, 3)
+    assert set(np.round(np.unique(cands[:, 2]), 6)) == set(np.round(np.arange(12) * np.pi / 12, 6))
+
+
+def test_candidate_whose_jaw_lands_on_a_neighbour_is_rejected():
+    # Neighbour 50 mm to the right: the right jaw of theta=0 grasps at the
+    # target's centre lands on it.
+    st = make_state(square(0.0, 0.0, 0.02), square(0.05, 0.0, 0.02))
+    cands = gen_grasp_cands(st, (0,), G)
+    near_centre = np.linalg.norm(cands[:, :2], axis=1) < 0.003
+    assert not np.any(near_centre & np.isclose(cands[:, 2], 0.0))
+    assert np.any(near_centre & np.isclose(cands[:, 2], np.pi / 2))

@@ -1,0 +1,75 @@
+import numpy as np
+import pytest
+
+from mogbench.errors import PlanningError
+from mogbench.planning.config import PlannerConfig
+from mogbench.planning.mu_mog import mu_mog, plan_grasp
+from mogbench.planning.scorers import IntersectionAreaScorer
+from mogbench.scene.format import load_scene
+from mogbench.paths import benchmark_scene_path
+from tests.conftest import make_state, square
+
+CFG = PlannerConfig(n_mc=40)
+AREA = IntersectionAreaScorer(CFG.gripper)
+
+
+class ConstantScorer:
+    name = "constant"
+
+    def __init__(self, value: float) -> None:
+        self.value = value
+
+    def score(self, state, group, cands):
+        return np.full(len(cands), self.value)
+
+
+def test_pair_is_planned_as_one_multi_object_grasp():
+    st = make_state(square(0.0, 0, 0.025), square(0.027, 0, 0.025))
+    plan = plan_grasp(st, CFG, AREA, np.random.default_rng(0))
+    assert plan.group == (0, 1)
+    assert plan.grasp is not None and plan.gamma > 0.5
+    # The chosen closing axis runs along the pair (x), not across it.
+    assert abs(np.cos(plan.grasp.theta)) > 0.9
+
+
+def test_single_object_only_plans_singletons():
+    st = make_state(square(0.0, 0, 0.025), square(0.027, 0, 0.025))
+    plan = plan_grasp(st, PlannerConfig(n_mc=40, single_object_only=True), AREA, np.random.default_rng(0))
+    assert len(plan.group) == 1
+    assert all(len(g.group) == 1 for g in plan.tried)
+
+
+def test_argmax_is_gamma_times_score_and_zero_scores_fall_through():
+    st = make_state(square(0.0, 0, 0.025), square(0.027, 0, 0.025))
+    gp = mu_mog(st, (0, 1), CFG, AREA, np.random.default_rng(0))
+    assert gp.best == int(np.argmax(gp.gamma * gp.score))
+    # A scorer that predicts 0 objects for every candidate yields no grasp.
+    assert plan_grasp(st, CFG, ConstantScorer(0.0), np.random.default_rng(0)).grasp is None
+
+
+def test_scorer_with_wrong_shape_is_refused():
+    class Bad:
+        name = "bad"
+
+        def score(self, state, group, cands):
+            return np.ones(3)
+
+    st = make_state(square(0.0, 0, 0.025))
+    with pytest.raises(PlanningError, match="bad"):
+        mu_mog(st, (0,), CFG, Bad(), np.random.default_rng(0))
+
+
+def test_group_wider_than_the_opening_is_skipped_without_candidates():
+    st = make_state(*(square(0.031 * k, 0, 0.03) for k in range(3)))
+    gp = mu_mog(st, (0, 1, 2), CFG, AREA, np.random.default_rng(0))
+    assert gp.h_star > CFG.gripper.max_opening and gp.best is None and len(gp.cands) == 0
+
+
+def test_plan_on_a_benchmark_scene_is_deterministic_and_serialisable():
+    st = load_scene(benchmark_scene_path(0)).state()
+    a = plan_grasp(st, CFG, AREA, np.random.default_rng(5))
+    b = plan_grasp(st, CFG, AREA, np.random.default_rng(5))
+    assert a.grasp == b.grasp and a.group == b.group
+    d = a.to_json(with_candidates=True)
+    assert set(d["grasp"]) == {"x", "y", "theta"} and -np.pi / 2 <= d["grasp"]["theta"] < np.pi / 2
+    assert len(d["tried"][-1]["gamma"]) == len(d["tried"][-1]["candidates"])
