@@ -100,7 +100,11 @@ def min_final_diameter(vertices: np.ndarray, mu: float, n_samples: int = 5) -> f
         raise PlanningError(f"friction coefficient mu must be a finite number >= 0, got {mu!r}")
     if int(n_samples) != n_samples or n_samples < 2:
         raise PlanningError(f"n_samples must be an integer >= 2, got {n_samples!r}")
-    v = as_ccw_convex(vertices)
+    return min_final_diameter_ccw(as_ccw_convex(vertices), float(mu), int(n_samples))
+
+
+def min_final_diameter_ccw(v: np.ndarray, mu: float, n_samples: int = 5) -> float:
+    """``min_final_diameter`` for a polygon already validated by
+    ``as_ccw_convex`` (e.g. an ``ObjectState``): the planner's hot path."""
     v = v - v.mean(axis=0)  # conditioning only; widths are translation-free
-    widths = equilibrium_widths(v, candidate_axes(v, float(mu), int(n_samples)), float(mu))
-    return float(widths.min())
+    return float(equilibrium_widths(v, candidate_axes(v, mu, n_samples), mu).min())

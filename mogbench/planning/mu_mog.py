@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from mogbench.errors import PlanningError
-from mogbench.geometry.diameter import min_final_diameter
 from mogbench.grasp import Grasp
 from mogbench.planning.candidates import gen_grasp_cands
 from mogbench.planning.config import PlannerConfig
@@ -89,7 +88,7 @@ def mu_mog(
     """Alg. 2: candidates, their gamma and score, and argmax gamma * score.
 
     ``d_star`` caches d*_f per object id across the groups of one plan."""
-    h_star = group_min_final_diameter(state, group, config, d_star)
+    h_star = min_group_diameter(state, group, config.mu, config.n_contact_samples, d_star)
     if h_star > config.gripper.max_opening:
         # h_0 never exceeds the opening, so no candidate can satisfy the
         # diameter condition: gamma = 0 for all, without generating any.
@@ -106,18 +105,6 @@ def mu_mog(
         if gamma[k] * score[k] > 0:
             best = k
     return GroupPlan(group, cands, gamma, score, h_star, best)
-
-
-def group_min_final_diameter(
-    state: State, group: tuple[int, ...], config: PlannerConfig, d_star: dict[int, float] | None = None
-) -> float:
-    """h*_f of the group, reusing d*_f of objects already seen in this plan."""
-    if d_star is None:
-        return min_group_diameter(state, group, config.mu, config.n_contact_samples)
-    for i in group:
-        if i not in d_star:
-            d_star[i] = min_final_diameter(state.by_id(i).vertices, config.mu, config.n_contact_samples)
-    return float(sum(d_star[i] for i in group))
 
 
 def plan_grasp(

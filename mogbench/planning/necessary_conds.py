@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mogbench.geometry.diameter import min_final_diameter
+from mogbench.geometry.diameter import min_final_diameter_ccw
 from mogbench.geometry.jaws import areas_in_jaws, band_extents, to_grasp_frame
 from mogbench.geometry.polygon import pad_vertices
 from mogbench.gripper import GripperSpec
@@ -37,9 +37,16 @@ def group_vertices(state: State, group: tuple[int, ...]) -> np.ndarray:
     return pad_vertices(polys, max(len(v) for v in polys))
 
 
-def min_group_diameter(state: State, group: tuple[int, ...], mu: float, n_samples: int = 5) -> float:
-    """h*_f = sum of the objects' d*_f (paper Eq. 2)."""
-    return float(sum(min_final_diameter(state.by_id(i).vertices, mu, n_samples) for i in group))
+def min_group_diameter(
+    state: State, group: tuple[int, ...], mu: float, n_samples: int = 5, cache: dict[int, float] | None = None
+) -> float:
+    """h*_f = sum of the objects' d*_f (paper Eq. 2). ``cache`` keeps d*_f per
+    object id across the groups of one plan (objects recur in many groups)."""
+    cache = {} if cache is None else cache
+    for i in group:
+        if i not in cache:
+            cache[i] = min_final_diameter_ccw(state.by_id(i).vertices, mu, n_samples)
+    return float(sum(cache[i] for i in group))
 
 
 def conditions_hold(u: np.ndarray, w: np.ndarray, gripper: GripperSpec, h_star: float) -> np.ndarray:
