@@ -29,6 +29,7 @@ from mogbench.backends.base import Observation, Outcome
 from mogbench.backends.real.arm import ArmControl, ArmDriver, ArmReceive
 from mogbench.backends.real.config import CellConfig
 from mogbench.backends.real.frames import TableInBase, closing_axis_of_pose
+from mogbench.backends.real.safety import RobotStateMonitor
 from mogbench.backends.real.pick_cycle import PickCycle, observe_waypoint, plan_pick_cycle
 from mogbench.backends.real.tracking import track
 from mogbench.backends.real.urcap import GripState
@@ -142,9 +143,12 @@ class RealBackend:
 
     def _reset(self, scene: Scene, random_state: np.random.Generator) -> None:
         t0 = self._clock()
+        # The scene first (a person sets it up, or the twin is rebuilt), then the
+        # arm goes to the observation pose: it starts and ends every cycle there.
+        self._set_scene(scene, random_state)
+        self.arm.monitor = RobotStateMonitor(self.arm.receive, self.cfg.robot.stale_timeout_s, self._clock)
         self._open_jaws()
         self.arm.move(observe_waypoint(self.cfg))
-        self._set_scene(scene, random_state)
         seen = self._look()
         # Name what the camera sees after the scene's objects, so outcomes speak in scene ids.
         self._next_id = max([o.id for o in scene.objects] + [999]) + 1
