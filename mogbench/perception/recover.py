@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from mogbench.camera import CameraSpec
@@ -39,6 +40,12 @@ class PixelPolygon:
     split: bool
 
 
+def fit_uv_from_xy(uv: np.ndarray, xy: np.ndarray, kept: np.ndarray) -> np.ndarray:
+    """The pixel vertices of the world vertices that were kept."""
+    idx = [int(np.argmin(np.linalg.norm(xy - k, axis=1))) for k in kept]
+    return uv[idx]
+
+
 def recover_polygons(
     image: np.ndarray, mapping: PixelToTable, config: PerceptionConfig = PerceptionConfig()
 ) -> list[PixelPolygon]:
@@ -53,7 +60,13 @@ def recover_polygons(
         try:
             obj = ObjectState(0, xy)
         except InvalidPolygonError:
-            continue  # a degenerate sliver, not an object
+            # A vertex fitted just inside its neighbours' chord: the hull is the outline.
+            hull = xy[np.sort(cv2.convexHull(xy.astype(np.float32).reshape(-1, 1, 2), returnPoints=False).ravel())]
+            try:
+                obj = ObjectState(0, hull)
+            except InvalidPolygonError:
+                continue  # a degenerate sliver, not an object
+            uv = fit_uv_from_xy(uv, xy, obj.vertices)
         out.append(PixelPolygon(uv, np.array(obj.vertices), region.hue_class, region.split))
     cents = np.array([ObjectState(0, p.xy).centroid for p in out]).reshape(-1, 2)
     order = np.lexsort((np.round(cents[:, 1], 6), np.round(cents[:, 0], 6))) if len(out) else []

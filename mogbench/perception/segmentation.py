@@ -39,6 +39,10 @@ class SegmentationConfig:
     """Minimum distance between colour classes, in HSV_FULL hue units (0..255)."""
     split_min_defect_px: float = 1.6
     """Convexity defects deeper than this mean two objects share one region."""
+    split_min_excess_px: float = 8.0
+    split_min_excess_frac: float = 0.03
+    """A region is only cut when its convex hull exceeds it by this much
+    (px^2, and fraction of its area)."""
     max_split_depth: int = 6
     upsample: int = 4
     """Sub-pixel factor: the top-face coverage is interpolated on a grid this
@@ -157,6 +161,10 @@ def split_touching(mask: np.ndarray, config: SegmentationConfig, depth: int = 0)
     if len(far) == 0 or depth >= config.max_split_depth:
         return [mask]
     excess0 = _hull_excess(mask)
+    # A digitised convex object has a few px^2 of hull excess along its edges;
+    # the notches of two touching objects are bigger.
+    if excess0 < max(config.split_min_excess_px, config.split_min_excess_frac * float(mask.sum())):
+        return [mask]
     pts = contour[far].astype(float)
     cuts: list[tuple[np.ndarray, np.ndarray]] = []
     for i in range(len(pts)):

@@ -59,7 +59,7 @@ class HomographyMapping:
         h = np.array(self.matrix, dtype=float)
         if h.shape != (3, 3) or not np.all(np.isfinite(h)):
             raise PerceptionError(f"a homography must be a finite 3x3 matrix, got shape {h.shape}")
-        if abs(np.linalg.det(h)) < 1e-18 * max(np.abs(h).max(), 1e-300) ** 3:
+        if not np.isfinite(np.linalg.cond(h)) or np.linalg.cond(h) > 1e14:
             raise PerceptionError("the homography is singular")
         h.setflags(write=False)
         object.__setattr__(self, "matrix", h)
