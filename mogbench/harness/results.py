@@ -100,7 +100,7 @@ class ResultsDir:
 
     def save_episode(self, doc: dict) -> Path:
         path = self.path / "episodes" / f"{doc['spec']['scene_name']}.json"
-        write_json_atomic(path, doc)
+        write_text_atomic(path, encode_episode(doc))
         return path
 
     def write_summary(self, docs: Iterable[dict]) -> dict:
@@ -138,6 +138,12 @@ class ResultsDir:
             ["method", *[f"{m}_{s}" for m in METRICS for s in ("mean", "ci95")]], rows))
         write_text_atomic(self.path / "table.md", table_markdown([summary], with_paper=True) + "\n")
         return summary
+
+
+def encode_episode(doc: dict) -> str:
+    """Episode files hold every candidate of every attempt (hundreds of kB):
+    written without indentation, which takes a third of the time."""
+    return json.dumps(doc, separators=(",", ":")) + "\n"
 
 
 def _flat(metrics: Mapping) -> list:

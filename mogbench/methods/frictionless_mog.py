@@ -59,8 +59,12 @@ class FrictionlessMogPlanner:
         from mogbench.methods.sim_predictor import SimPredictor
         from mogbench.planning.candidates import gen_grasp_cands
         from mogbench.planning.groups import create_obj_groups, rank_obj_groups
-        from mogbench.planning.mu_mog import GroupPlan, group_min_final_diameter
-        from mogbench.planning.necessary_conds import intersection_areas, necessary_conds_nominal
+        from mogbench.planning.mu_mog import GroupPlan
+        from mogbench.planning.necessary_conds import (
+            intersection_areas,
+            min_group_diameter,
+            necessary_conds_nominal,
+        )
 
         t0 = time.perf_counter()
         cfg, gripper = self.config, self.config.gripper
@@ -72,7 +76,7 @@ class FrictionlessMogPlanner:
         for group in groups:
             if len(sims) >= self.max_sims_per_plan:
                 break
-            h_star = group_min_final_diameter(state, group, cfg, d_star)
+            h_star = min_group_diameter(state, group, cfg.mu, cfg.n_contact_samples, d_star)
             if h_star > gripper.max_opening:
                 tried.append(GroupPlan(group, np.zeros((0, 3)), np.zeros(0), np.zeros(0), h_star, None))
                 continue
