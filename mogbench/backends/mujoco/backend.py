@@ -191,17 +191,20 @@ class MujocoBackend:
 
     def true_state(self) -> State:
         """The objects on the table as they are, outlines from their poses
-        (the convex hull of the projected prism, so a toppled one is right too)."""
+        (a toppled one as the convex hull of its projected prism)."""
         self._require()
-        from shapely import MultiPoint
-
         objs = []
         for oid in self._on_table_ids():
             b = self.h.object_body[oid]
             r = self.data.xmat[b].reshape(3, 3)
             pts = self._local[oid] @ r.T + self.data.xpos[b]
-            hull = MultiPoint(pts[:, :2]).convex_hull
-            objs.append(ObjectState(oid, np.asarray(hull.exterior.coords)[:-1]))
+            if r[2, 2] > 0.999:  # upright: the bottom face is the outline
+                outline = pts[: len(pts) // 2, :2]
+            else:
+                from shapely import MultiPoint
+
+                outline = np.asarray(MultiPoint(pts[:, :2]).convex_hull.exterior.coords)[:-1]
+            objs.append(ObjectState(oid, outline))
         return State(tuple(objs))
 
     def body_poses(self) -> Poses:

@@ -63,12 +63,15 @@ def forward_kinematics(q: np.ndarray) -> Pose:
 
 def jacobian(frames: list[np.ndarray]) -> np.ndarray:
     """(6, 6) geometric Jacobian of the flange [linear; angular] in the base frame."""
-    p_end = frames[-1][:3, 3]
+    stack = np.stack(frames[:6])
+    z = stack[:, :3, 2]
+    r = frames[-1][:3, 3] - stack[:, :3, 3]
     jac = np.empty((6, 6))
-    for i in range(6):
-        z = frames[i][:3, 2]
-        jac[:3, i] = np.cross(z, p_end - frames[i][:3, 3])
-        jac[3:, i] = z
+    # z x r, written out: np.cross costs more than the whole FK at this size
+    jac[0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]
+    jac[1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
+    jac[2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
+    jac[3:] = z.T
     return jac
 
 

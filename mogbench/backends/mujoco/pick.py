@@ -22,7 +22,7 @@ from mogbench.gripper import ROBOTIQ_2F85
 
 from .kinematics import IKError, Pose, forward_kinematics, solve_ik, top_down_rotation
 from .timing import TimeModel
-from .trajectory import JointTrajectory, hold, move_linear
+from .trajectory import TRANSIT_SPACING, JointTrajectory, hold, move_linear
 from .world import BOX_CENTRE, WorldHandles
 
 PAD_BOTTOM_OFFSET = 0.16
@@ -31,8 +31,15 @@ HOME_SEED = np.array([-math.pi / 2, -1.6, 1.6, -1.57, -1.57, 0.0])
 """Elbow up, wrist down: the branch every pick stays in."""
 CHECK_EVERY = 10
 """Steps between event checks (20 ms)."""
-MAX_OBJECT_SPEED = 5.0
-"""[m/s] faster than anything in a pick can move an object: a blow-up."""
+SANITY_EVERY = 50
+"""Steps between checks for a numerical blow-up (100 ms)."""
+MAX_OBJECT_SPEED = 20.0
+"""[m/s] An object squeezed out of a 60 N grasp can leave at a few m/s (real
+ones do); beyond this it is a numerical blow-up."""
+MAX_OBJECT_SPIN = 1000.0
+"""[rad/s] likewise for rotation."""
+WORLD_RADIUS = 3.0
+"""[m] an object farther than this from the cell has been launched."""
 
 
 class PickAborted(Exception):
@@ -141,10 +148,15 @@ class Cell:
             if d.warning[w].number > 0:
                 raise PickAborted(f"simulation overflow during {phase}: MuJoCo warning {w.name}", "unstable")
         if len(self.obj_dof):
-            v = d.qvel[self.obj_dof[:, None] + np.arange(3)]
-            fast = np.linalg.norm(v, axis=1) > MAX_OBJECT_SPEED
-            if fast.any():
-                oid = self.h.object_ids[int(np.argmax(fast))]
+            v = d.qvel[self.obj_dof[:, None] + np.arange(6)]
+            p = d.qpos[self.obj_qpos[:, None] + np.arange(3)]
+            bad = (
+                (np.linalg.norm(v[:, :3], axis=1) > MAX_OBJECT_SPEED)
+                | (np.abs(v[:, 3:]).max(axis=1) > MAX_OBJECT_SPIN)
+                | (np.linalg.norm(p, axis=1) > WORLD_RADIUS)
+            )
+            if bad.any():
+                oid = self.h.object_ids[int(np.argmax(bad))]
                 raise PickAborted(f"simulation unstable during {phase}: object {oid} flew off", "unstable")
 
     def run(
@@ -173,8 +185,9 @@ class Cell:
             self._steps += 1
             if record is not None and self._steps % every == 0:
                 record(d)
-            if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
+            if k % SANITY_EVERY == SANITY_EVERY - 1 or k == n - 1:
                 self._check_sane(phase)
+            if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
                 if watch is not None:
                     reason = watch()
                     if reason is not None:
@@ -202,8 +215,16 @@ class Cell:
         return None
 
     def lifted_objects(self, min_z: float = 0.03) -> tuple[int, ...]:
-        z = self.data.qpos[self.obj_qpos + 2]
-        return tuple(i for i, zi in zip(self.h.object_ids, z) if zi > min_z + self.h.object_height[i] / 2)
+        """Objects more than min_z above the table and not in the box (so: held)."""
+        from .outcome import in_box
+
+        p = self.data.qpos[self.obj_qpos[:, None] + np.arange(3)]
+        boxed = in_box(p)
+        return tuple(
+            i
+            for i, zi, b in zip(self.h.object_ids, p[:, 2], boxed)
+            if zi > min_z + self.h.object_height[i] / 2 and not b
+        )
 
 
 def choose_theta(q_ref: np.ndarray, theta: float) -> float:
@@ -233,7 +254,7 @@ def run_pick_cycle(cell: Cell, grasp: Grasp) -> PickLog:
     at = flange_pose(cell.base_xy, grasp.x, grasp.y, theta, tm.grasp_clearance)
     home = forward_kinematics(q0)
     # Plan the motions to the grasp before moving: an unreachable grasp must not move the arm.
-    to_above = move_linear(q0, start, above, tm.transit_limits(), dt)
+    to_above = move_linear(q0, start, above, tm.transit_limits(), dt, TRANSIT_SPACING)
     descend = move_linear(to_above.q_end, above, at, tm.approach_limits(), dt)
     grip_open = 0.0
 
@@ -269,7 +290,7 @@ def run_pick_cycle(cell: Cell, grasp: Grasp) -> PickLog:
         mark("lift")
         log.final_opening_m = cell.opening()
         log.lifted = cell.lifted_objects()
-        to_box = move_linear(lift.q_end, lift_to, home, tm.transit_limits(), dt)
+        to_box = move_linear(lift.q_end, lift_to, home, tm.transit_limits(), dt, TRANSIT_SPACING)
         cell.run("transit to the box", to_box, full)
         mark("transit to box")
         n_open = max(1, math.ceil(full / tm.gripper_open_speed / dt))
@@ -293,7 +314,7 @@ def _retreat(cell: Cell, home: Pose, log: PickLog) -> None:
         up = Pose(here.pos + np.array([0.0, 0.0, cell.tm.pregrasp_height]), here.rot)
         lift = move_linear(q, here, up, cell.tm.approach_limits(), dt)
         cell.run("retreat", lift, 0.0)
-        back = move_linear(lift.q_end, up, home, cell.tm.transit_limits(), dt)
+        back = move_linear(lift.q_end, up, home, cell.tm.transit_limits(), dt, TRANSIT_SPACING)
         cell.run("retreat", back, 0.0)
         log.phases.append(("retreat", float(cell.data.time)))
     except (IKError, PickAborted):

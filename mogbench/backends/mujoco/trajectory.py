@@ -17,8 +17,11 @@ import numpy as np
 
 from .kinematics import JOINT_SPEED_LIMIT, Pose, solve_ik
 
-WAYPOINT_SPACING = 0.01
-"""[m] along the line; also one waypoint per 3 deg of tool rotation."""
+WAYPOINT_SPACING = 0.02
+"""[m] along the line; also one waypoint per 5 deg of tool rotation. Between
+waypoints the joints move linearly; the tool leaves the line by ~0.1 mm."""
+TRANSIT_SPACING = 0.05
+"""Coarser waypoints for free-space moves high above the table (~1 mm off the line)."""
 
 
 @dataclass(frozen=True)
@@ -93,20 +96,24 @@ def _rotation(rotvec: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
 
 
-def line_waypoints(q_start: np.ndarray, start: Pose, end: Pose) -> tuple[np.ndarray, np.ndarray]:
+def line_waypoints(
+    q_start: np.ndarray, start: Pose, end: Pose, spacing: float = WAYPOINT_SPACING
+) -> tuple[np.ndarray, np.ndarray]:
     """IK along the straight line start -> end (rotation interpolated about
     one axis). Returns the path parameter in [0, 1] and the joint waypoints.
     Raises IKError if any waypoint is out of reach."""
     dist = float(np.linalg.norm(end.pos - start.pos))
     rel = _rotvec(end.rot @ start.rot.T)
-    n = max(2, math.ceil(dist / WAYPOINT_SPACING), math.ceil(np.linalg.norm(rel) / math.radians(3))) + 1
+    n = max(2, math.ceil(dist / spacing), math.ceil(np.linalg.norm(rel) / math.radians(5))) + 1
     s = np.linspace(0.0, 1.0, n)
     qs = np.empty((n, 6))
     qs[0] = q_start
     q = np.asarray(q_start, float)
     for i in range(1, n):
         pose = Pose(start.pos + s[i] * (end.pos - start.pos), _rotation(s[i] * rel) @ start.rot)
-        q = solve_ik(pose, q)
+        # extrapolating the last two solutions halves the IK iterations
+        seed = 2 * qs[i - 1] - qs[i - 2] if i >= 2 else q
+        q = solve_ik(pose, seed)
         qs[i] = q
     return s, qs
 
@@ -131,8 +138,10 @@ def time_parameterise(
     return JointTrajectory(q, qd, dt)
 
 
-def move_linear(q_start: np.ndarray, start: Pose, end: Pose, limits: MotionLimits, dt: float) -> JointTrajectory:
-    s, qs = line_waypoints(q_start, start, end)
+def move_linear(
+    q_start: np.ndarray, start: Pose, end: Pose, limits: MotionLimits, dt: float, spacing: float = WAYPOINT_SPACING
+) -> JointTrajectory:
+    s, qs = line_waypoints(q_start, start, end, spacing)
     return time_parameterise(s, qs, float(np.linalg.norm(end.pos - start.pos)), limits, dt)
 
 

@@ -1,0 +1,101 @@
+"""``mogbench bench sim``: real-time factor of the MuJoCo cell over a scripted
+sequence of picks on the benchmark scenes (58 objects, arm and gripper).
+
+The script is planner-free so that it measures the simulator only: at each
+step it grasps the most isolated object on the table across its narrowest
+width (12 directions), from the true state, without noise."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenes", type=int, default=3, help="benchmark scenes seed_000.. to use (default 3)")
+    parser.add_argument("--picks", type=int, default=10, help="picks per scene (default 10)")
+    parser.add_argument("--objects", default="frictional", help="object set (default frictional)")
+
+
+def scripted_grasp(state):  # -> Grasp | None
+    """The most isolated object whose narrowest jaw-collision-free direction
+    exists, grasped at its centroid; None if no object has one."""
+    import numpy as np
+    import shapely
+
+    from mogbench.grasp import Grasp
+    from mogbench.gripper import ROBOTIQ_2F85 as g
+
+    c = state.centroids()
+    polys = np.array([shapely.Polygon(o.vertices) for o in state.objects])
+    dist = np.linalg.norm(c[:, None] - c[None], axis=2) + np.eye(len(c)) * 1e9
+    thetas = np.linspace(0, np.pi, 12, endpoint=False)
+    for k in np.argsort(-dist.min(axis=1)):
+        v = state.objects[k].vertices
+        for t in sorted(thetas, key=lambda t: np.ptp(v @ np.array([np.cos(t), np.sin(t)]))):
+            ax, jaw = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
+            if np.ptp(v @ ax) > g.max_opening - 0.01:
+                break
+            off = g.max_opening / 2 + g.finger_thickness / 2
+            pads = [
+                shapely.Polygon(
+                    [c[k] + s * off * ax + a * g.finger_thickness / 2 * ax + b * g.pad_width / 2 * jaw
+                     for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+                )
+                for s in (-1, 1)
+            ]
+            if not any(shapely.intersects(polys, p).any() for p in pads):
+                return Grasp(float(c[k, 0]), float(c[k, 1]), float(t))
+    return None
+
+
+def run_bench(args: argparse.Namespace) -> dict:
+    import os
+    import time
+
+    import numpy as np
+
+    from mogbench.backends.base import Uncertainty
+    from mogbench.backends.mujoco.backend import MujocoBackend
+    from mogbench.errors import ConfigError
+    from mogbench.paths import benchmark_scene_path
+    from mogbench.scene.format import load_scene
+
+    if args.scenes < 1 or args.picks < 1:
+        raise ConfigError("--scenes and --picks must be at least 1")
+    backend = MujocoBackend(object_set=args.objects, uncertainty=Uncertainty.none())
+    wall_exec = wall_reset = robot = 0.0
+    picks = in_box = failures = 0
+    n_objects = 0
+    for seed in range(args.scenes):
+        scene = load_scene(benchmark_scene_path(seed))
+        n_objects = max(n_objects, len(scene.objects))
+        t = time.perf_counter()
+        backend.reset(scene, np.random.default_rng(seed))
+        wall_reset += time.perf_counter() - t
+        for _ in range(args.picks):
+            state = backend.observe().state
+            if len(state) == 0:
+                break
+            grasp = scripted_grasp(state)
+            if grasp is None:
+                break
+            t = time.perf_counter()
+            out = backend.execute(grasp)
+            wall_exec += time.perf_counter() - t
+            robot += out.extra.get("motion_s", 0.0)
+            picks += 1
+            in_box += out.n_in_box
+            failures += out.failure is not None
+    backend.close()
+    return {
+        "real_time_factor": round(robot / wall_exec, 1),
+        "wall_s_per_pick": round(wall_exec / picks, 4),
+        "robot_s_per_pick": round(robot / picks, 3),
+        "wall_s_per_reset": round(wall_reset / args.scenes, 4),
+        "picks": picks,
+        "objects_in_box": in_box,
+        "failed_picks": failures,
+        "objects_per_scene": n_objects,
+        "object_set": args.objects,
+        "cpu_count": os.cpu_count(),
+    }
