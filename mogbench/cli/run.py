@@ -35,6 +35,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="where episodes run (default: serial for 1 worker, else a process pool)")
     p.add_argument("--ray-address", help="Ray cluster address (with --executor ray; default: start a local Ray)")
     p.add_argument("--out", help="results directory (default runs/<timestamp>-<method>); re-running into it resumes")
+    p.add_argument("--record", action="store_true",
+                   help="save a Rerun replay per episode to <out>/[<method>/]replays/<scene>.rrd "
+                   "(view with: python -m mogbench replay FILE.rrd)")
     p.add_argument("-q", "--quiet", action="store_true", help="one line per episode, not per attempt")
 
 
@@ -58,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     }
     exp = build_experiment(file, cli)
     out = Path(exp.out) if exp.out else default_out(exp.methods)
-    summaries = run_experiment(exp, out, progress=not args.quiet)
+    summaries = run_experiment(exp, out, progress=not args.quiet, record=args.record)
     print(table_markdown(summaries, with_paper=True))
     print(f"\nresults: {out}")
     return 0

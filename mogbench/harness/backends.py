@@ -30,13 +30,15 @@ def make_backend(
     uncertainty: Uncertainty,
     perception: bool,
     options: Mapping[str, object] | None = None,
+    record: bool = False,
 ) -> Backend:
+    """``record``: keep what a replay needs (the MuJoCo cell's poses during each attempt)."""
     options = dict(options or {})
     check_backend_name(name)
     if name == "mujoco":
         from mogbench.backends.mujoco.backend import MujocoBackend
 
-        return MujocoBackend(object_set, uncertainty, perception=perception)
+        return MujocoBackend(object_set, uncertainty, perception=perception, record=record)
     if name == "real":
         try:
             from mogbench.backends.real import make_real_backend  # type: ignore[attr-defined]

@@ -32,7 +32,7 @@ from typing import Protocol
 
 import numpy as np
 
-from mogbench.backends.base import Backend
+from mogbench.backends.base import Backend, Observation
 from mogbench.harness.records import (
     ATTEMPT_CAP,
     CLEARED,
@@ -69,6 +69,17 @@ AttemptCallback = Callable[[AttemptRecord, int], None]
 """Called after every planner call with the record and the initial object count."""
 
 
+class Recorder(Protocol):
+    """Watches an episode as it runs (``mogbench.replay.recorder.EpisodeRecorder``);
+    it may read the backend but never changes what the loop does."""
+
+    def on_reset(self, backend: Backend, scene: Scene) -> None: ...
+
+    def on_observe(self, observation: Observation, backend: Backend) -> None: ...
+
+    def on_attempt(self, record: AttemptRecord, observation: Observation, backend: Backend) -> None: ...
+
+
 def declutter(
     backend: Backend,
     planner: PlannerLike,
@@ -77,9 +88,12 @@ def declutter(
     world_rng: np.random.Generator,
     planner_rng: np.random.Generator,
     on_attempt: AttemptCallback | None = None,
+    recorder: Recorder | None = None,
 ) -> EpisodeRecord:
     """Run one episode on ``scene``; the backend is reset here."""
     backend.reset(scene, world_rng)
+    if recorder is not None:
+        recorder.on_reset(backend, scene)
     n_objects = len(scene.objects)
     attempts: list[AttemptRecord] = []
     in_box: list[int] = []
@@ -109,6 +123,8 @@ def declutter(
 
         episode_start = robot_now + planning_total
         obs = backend.observe()
+        if recorder is not None:
+            recorder.on_observe(obs, backend)
         t0 = time.perf_counter()
         plan = planner.plan(obs.state, planner_rng)
         dt = time.perf_counter() - t0
@@ -143,6 +159,8 @@ def declutter(
             cleared_after=len(in_box),
         )
         attempts.append(record)
+        if recorder is not None:
+            recorder.on_attempt(record, obs, backend)
         if on_attempt is not None:
             on_attempt(record, n_objects)
     return EpisodeRecord(

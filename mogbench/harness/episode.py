@@ -38,6 +38,8 @@ class EpisodeSpec:
     limits: Limits = Limits()
     progress: bool = False
     """Print a line per attempt on stderr (not part of the episode's identity)."""
+    record_path: str | None = None
+    """Save a Rerun replay of the episode here (``run --record``; not part of its identity)."""
 
     @property
     def episode_id(self) -> str:
@@ -86,11 +88,19 @@ def run_episode(spec: EpisodeSpec) -> dict:
     scene = parse_scene(dict(spec.scene), spec.scene_source)
     planner = get_method(spec.method).make_planner(spec.uncertainty)
     rngs = episode_rngs(spec.method, spec.seed)
-    backend = make_backend(spec.backend, spec.object_set, spec.uncertainty, spec.perception, spec.backend_options)
+    backend = make_backend(spec.backend, spec.object_set, spec.uncertainty, spec.perception, spec.backend_options,
+                           record=spec.record_path is not None)
+    recorder = None
+    if spec.record_path is not None:
+        from mogbench.replay.recorder import EpisodeRecorder
+
+        recorder = EpisodeRecorder(spec.record_path, recording_id=spec.episode_id)
     try:
         record = declutter(backend, planner, scene, spec.limits, rngs.world, rngs.planner,
-                           on_attempt=_progress_printer(spec) if spec.progress else None)
+                           on_attempt=_progress_printer(spec) if spec.progress else None, recorder=recorder)
     finally:
+        if recorder is not None:
+            recorder.close()
         backend.close()
     rec = record.to_json()
     return {

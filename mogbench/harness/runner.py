@@ -7,6 +7,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from mogbench.harness.episode import EpisodeSpec, run_episode
@@ -34,8 +35,14 @@ def method_dirs(exp: Experiment, out: Path) -> dict[str, Path]:
     return {m: out / m.replace(":", "-") for m in exp.methods}
 
 
-def run_experiment(exp: Experiment, out: Path, progress: bool = True, log: Log = _stderr) -> list[dict]:
-    """Run what is not finished yet; return one summary per method."""
+REPLAYS = "replays"
+"""Subdirectory of a method's results directory holding ``<scene>.rrd`` (``run --record``)."""
+
+
+def run_experiment(exp: Experiment, out: Path, progress: bool = True, log: Log = _stderr,
+                   record: bool = False) -> list[dict]:
+    """Run what is not finished yet; return one summary per method. With
+    ``record``, each episode run now also saves a Rerun replay."""
     from mogbench.methods.registry import get_method
 
     kind = resolve_executor(exp.executor, exp.workers)
@@ -55,6 +62,8 @@ def run_experiment(exp: Experiment, out: Path, progress: bool = True, log: Log =
         for spec in specs[ref]:
             doc = results[ref].load_episode(spec)
             if doc is None:
+                if record:
+                    spec = replace(spec, record_path=str(dirs[ref] / REPLAYS / f"{spec.scene_name}.rrd"))
                 pending.append(spec)
             else:
                 finished[ref].append(doc)
