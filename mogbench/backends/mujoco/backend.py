@@ -217,6 +217,15 @@ class MujocoBackend:
         when the backend was made with record=True; otherwise empty."""
         return list(self._trajectory)
 
+    def set_object_friction(self, mu: float) -> None:
+        """Override every object's friction coefficient in the running world
+        (for friction studies and tests; the object sets fix it otherwise)."""
+        self._require()
+        if not (math.isfinite(mu) and mu > 0):
+            raise ConfigError(f"friction coefficient must be positive, got {mu!r}")
+        for g in self.h.object_geom_to_id:
+            self.model.geom_friction[g, 0] = mu
+
     def render(self) -> np.ndarray:
         self._require()
         return render_overhead(self.model, self.data, D435_OVERHEAD)

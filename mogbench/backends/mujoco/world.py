@@ -30,8 +30,8 @@ from . import materials
 ARM_MJCF = UR5_ROBOTIQ_DIR / "ur5_2f85.xml"
 TIMESTEP = 0.002
 
-# Table top: z = 0, covering the workspace, the robot base and the box.
-TABLE_X = (-0.55, 0.75)
+# Table top: z = 0, covering the camera view, the robot base and the box.
+TABLE_X = (-0.75, 0.75)
 TABLE_Y = (-0.75, 0.45)
 TABLE_THICKNESS = 0.04
 
