@@ -186,9 +186,14 @@ class RealBackend:
     def execute(self, grasp: Grasp) -> Outcome:
         return self._safely(lambda: self._execute(grasp))  # type: ignore[return-value]
 
-    def _open_jaws(self) -> GripState:
+    def _grip(self, opening_m: float, speed_m_s: float) -> GripState:
         g = self.cfg.gripper
-        return self.gripper.move(ROBOTIQ_2F85.max_opening, ROBOTIQ_2F85.speed_range[1], g.grip_force, g.move_timeout_s)
+        st = self.gripper.move(opening_m, speed_m_s, g.grip_force, g.move_timeout_s)
+        self.gripper_check(st)
+        return st
+
+    def _open_jaws(self) -> GripState:
+        return self._grip(ROBOTIQ_2F85.max_opening, ROBOTIQ_2F85.speed_range[1])
 
     def _held(self, st: GripState) -> bool:
         return st.holding and st.opening_m > self.cfg.gripper.empty_opening_m
@@ -202,7 +207,7 @@ class RealBackend:
         self.arm.move(cycle.above)
         self.arm.move(cycle.down)
         reached = self.arm.tcp_pose()
-        closed = self.gripper.move(0.0, g.grip_speed, g.grip_force, g.move_timeout_s)
+        closed = self._grip(0.0, g.grip_speed)
         self.arm.move(cycle.lift)
         after_lift = self.gripper.state()
         self.gripper_check(after_lift)

@@ -106,6 +106,9 @@ class MotionConfig:
     tool_acceleration: float
     joint_speed: float
     joint_acceleration: float
+    approach_speed: float
+    """Tool speed of the descent to the table and of the lift [m/s] (slower: objects are near)."""
+    approach_acceleration: float
     approach_height: float
     """TCP height above the table top above the grasp, before descending [m]."""
     grasp_height: float
@@ -293,6 +296,8 @@ def parse_cell_config(data: object, source: str = "<memory>") -> CellConfig:
         tool_acceleration=s.num("tool_acceleration", positive=True),
         joint_speed=s.num("joint_speed", 0.5, positive=True),
         joint_acceleration=s.num("joint_acceleration", 0.5, positive=True),
+        approach_speed=s.num("approach_speed", s.d.get("tool_speed", 0.05), positive=True),
+        approach_acceleration=s.num("approach_acceleration", s.d.get("tool_acceleration", 0.3), positive=True),
         approach_height=s.num("approach_height", 0.10, 0.0, 1.0, positive=True),
         grasp_height=s.num("grasp_height", 0.012, 0.0, 0.2),
         lift_height=s.num("lift_height", 0.15, 0.0, 1.0, positive=True),
@@ -305,9 +310,12 @@ def parse_cell_config(data: object, source: str = "<memory>") -> CellConfig:
         ("tool_acceleration", motion.tool_acceleration, safety.max_tool_acceleration),
         ("joint_speed", motion.joint_speed, safety.max_joint_speed),
         ("joint_acceleration", motion.joint_acceleration, safety.max_joint_acceleration),
+        ("approach_speed", motion.approach_speed, safety.max_tool_speed),
+        ("approach_acceleration", motion.approach_acceleration, safety.max_tool_acceleration),
     ):
         if v > cap:
-            raise ConfigError(f"{source}: [motion].{key} = {v} exceeds [safety].max_{key} = {cap}")
+            limit = "max_" + key.replace("approach", "tool")
+            raise ConfigError(f"{source}: [motion].{key} = {v} exceeds [safety].{limit} = {cap}")
     if not motion.approach_height > motion.grasp_height or not motion.lift_height > motion.grasp_height:
         raise ConfigError(f"{source}: [motion].approach_height and lift_height must be above grasp_height")
     s.done()
@@ -373,6 +381,8 @@ def example_cell_config() -> dict:
         "motion": {
             "tool_speed": 0.10,
             "tool_acceleration": 0.30,
+            "approach_speed": 0.05,
+            "approach_acceleration": 0.30,
             "approach_height": 0.10,
             "grasp_height": 0.012,
             "lift_height": 0.15,

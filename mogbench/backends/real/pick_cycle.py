@@ -35,9 +35,12 @@ class PickCycle:
         return (self.above, self.down, self.lift, self.over_box, self.observe)
 
 
-def _wp(name: str, xyz: np.ndarray, yaw: float, motion: str, cfg: CellConfig) -> Waypoint:
+def _wp(name: str, xyz: np.ndarray, yaw: float, motion: str, cfg: CellConfig, near_table: bool = False) -> Waypoint:
     m = cfg.motion
-    v, a = (m.tool_speed, m.tool_acceleration) if motion == "moveL" else (m.joint_speed, m.joint_acceleration)
+    if motion == "moveL":
+        v, a = (m.approach_speed, m.approach_acceleration) if near_table else (m.tool_speed, m.tool_acceleration)
+    else:
+        v, a = m.joint_speed, m.joint_acceleration
     return Waypoint(name, tool_pose(xyz, yaw), motion, v, a)
 
 
@@ -59,8 +62,8 @@ def plan_pick_cycle(grasp: Grasp, cfg: CellConfig, frame: TableInBase) -> PickCy
         grasp=grasp,
         yaw=yaw,
         above=_wp("above grasp", at(m.approach_height), yaw, m.transit, cfg),
-        down=_wp("grasp", at(m.grasp_height), yaw, "moveL", cfg),
-        lift=_wp("lift", at(m.lift_height), yaw, "moveL", cfg),
+        down=_wp("grasp", at(m.grasp_height), yaw, "moveL", cfg, near_table=True),
+        lift=_wp("lift", at(m.lift_height), yaw, "moveL", cfg, near_table=True),
         # Keep the tool's yaw while carrying: no wrist turn with objects between the jaws.
         over_box=_wp("over box", np.asarray(cfg.box.release_position), yaw, m.transit, cfg),
         observe=observe_waypoint(cfg),

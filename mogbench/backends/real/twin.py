@@ -21,6 +21,7 @@ and the jaws close along the tool's x axis, as in the MJCF.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable, Sequence
 
@@ -42,6 +43,8 @@ from mogbench.camera import D435_OVERHEAD
 from mogbench.errors import BackendError
 from mogbench.gripper import ROBOTIQ_2F85
 from mogbench.scene.format import ROBOT_BASE_XY, Scene
+
+log = logging.getLogger("mogbench.real.twin")
 
 # The jaws count as stopped on an object when they end this much wider than commanded.
 _CONTACT_MARGIN_M = 0.002
@@ -69,6 +72,8 @@ def twin_cell_config() -> CellConfig:
             "motion": {
                 "tool_speed": tm.transit_speed,
                 "tool_acceleration": tm.transit_accel,
+                "approach_speed": tm.approach_speed,
+                "approach_acceleration": tm.approach_accel,
                 "approach_height": tm.pregrasp_height,
                 "grasp_height": tm.grasp_clearance,
                 "lift_height": tm.transit_height,
@@ -100,9 +105,11 @@ class TwinWorld:
         self.protective_stop = False
         self.frozen_timestamp: float | None = None
         self.script_running = True
+        self.reject_moves = False
         self.gripper_fault = 0
         self.before_move: Callable[[str, np.ndarray], None] | None = None
         self.n_resets = 0
+        self.stop_reason: str | None = None
 
     def require(self) -> Cell:
         if self.cell is None:
@@ -125,9 +132,11 @@ class TwinWorld:
     def run(self, phase: str, traj: JointTrajectory, gripper_ref: np.ndarray | float, **kw) -> None:  # noqa: ANN003
         try:
             self.require().run(phase, traj, gripper_ref, **kw)
-        except PickAborted:
+        except PickAborted as e:
             # The simulated arm hit trouble (blow-up): what the real robot would answer with a protective stop.
             self.protective_stop = True
+            self.stop_reason = f"{phase}: {e.reason}"
+            log.warning("twin: protective stop (%s)", self.stop_reason)
 
     def sleep(self, dt: float) -> None:
         """Time passes: hold the servo references."""
@@ -154,7 +163,7 @@ class TwinArm:
     def moveL(self, pose: Sequence[float], speed: float, acceleration: float, asynchronous: bool = False) -> bool:
         self.calls.append(("moveL", tuple(pose)))
         cell = self.w.require()
-        if self.w.protective_stop or not self.w.script_running:
+        if self.w.protective_stop or not self.w.script_running or self.w.reject_moves:
             return False
         if self.w.before_move is not None:
             self.w.before_move("moveL", np.asarray(pose, float))
