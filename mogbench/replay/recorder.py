@@ -67,6 +67,9 @@ class EpisodeRecorder:
     # --- the harness hook (harness.declutter.Recorder) ---------------------------------------
 
     def on_reset(self, backend, scene) -> None:
+        # The camera sees the prisms' top faces: draw the outlines at that height so they lie on the picture.
+        top = max((float(o.height) for o in scene.objects), default=0.0)
+        self.px = ov.PixelFrame(D435_OVERHEAD, self.image_width / D435_OVERHEAD.width, z=top)
         self._time(0.0, 0)
         self.rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         ws = scene.workspace.outline()

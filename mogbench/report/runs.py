@@ -1,0 +1,59 @@
+"""The runs a report compares: each results directory given on the command
+line (a single method's, or a ``--method all`` run holding one per method),
+read with the harness's own loaders (``harness.results``), its summary
+(metrics as the harness computed them) and its episode documents."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from mogbench.errors import ResultsError
+from mogbench.harness.episode import EPISODE_SCHEMA
+from mogbench.harness.results import find_summaries, load_summary
+
+
+@dataclass(frozen=True)
+class RunData:
+    path: Path
+    name: str
+    """How the report names this run: the method's label, with the directory when labels repeat."""
+    summary: dict
+    episodes: tuple[dict, ...]
+
+
+def load_episode_doc(path: Path) -> dict:
+    """One episode document (``harness.episode.run_episode``), schema-checked."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except OSError as e:
+        raise ResultsError(f"{path}: cannot read ({e.strerror or e})") from None
+    except json.JSONDecodeError as e:
+        raise ResultsError(f"{path}: not valid JSON ({e})") from None
+    if not isinstance(doc, dict) or doc.get("schema") != EPISODE_SCHEMA:
+        got = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
+        raise ResultsError(f"{path}: not a mogbench episode (schema {got!r}, expected {EPISODE_SCHEMA!r})")
+    if "record" not in doc or "attempts" not in doc["record"]:
+        raise ResultsError(f"{path}: episode document without its record")
+    return doc
+
+
+def load_runs(paths: Sequence[str | Path]) -> list[RunData]:
+    """Every results directory under ``paths``, in order."""
+    dirs: list[Path] = []
+    for p in paths:
+        dirs.extend(find_summaries(Path(p)))
+    if not dirs:
+        raise ResultsError("no results directory given")
+    summaries = [load_summary(d) for d in dirs]
+    labels = [s.get("label", s["method"]) for s in summaries]
+    repeated = {k for k, n in Counter(labels).items() if n > 1}
+    runs = []
+    for d, s, label in zip(dirs, summaries, labels):
+        episodes = tuple(load_episode_doc(d / e["file"]) for e in s["episodes"])
+        name = f"{label} [{d.name}]" if label in repeated else label
+        runs.append(RunData(d, name, s, episodes))
+    return runs
