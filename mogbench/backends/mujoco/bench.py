@@ -63,7 +63,7 @@ def run_bench(args: argparse.Namespace) -> dict:
     if args.scenes < 1 or args.picks < 1:
         raise ConfigError("--scenes and --picks must be at least 1")
     backend = MujocoBackend(object_set=args.objects, uncertainty=Uncertainty.none())
-    wall_exec = wall_reset = robot = 0.0
+    wall_exec = cpu_exec = wall_reset = robot = 0.0
     picks = in_box = failures = 0
     n_objects = 0
     for seed in range(args.scenes):
@@ -79,16 +79,21 @@ def run_bench(args: argparse.Namespace) -> dict:
             grasp = scripted_grasp(state)
             if grasp is None:
                 break
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             out = backend.execute(grasp)
             wall_exec += time.perf_counter() - t
+            cpu_exec += time.process_time() - c
             robot += out.extra.get("motion_s", 0.0)
             picks += 1
             in_box += out.n_in_box
             failures += out.failure is not None
     backend.close()
     return {
+        # wall-clock figure, and the same per CPU second of this process (one
+        # core's worth, independent of other load on the machine)
         "real_time_factor": round(robot / wall_exec, 1),
+        "real_time_factor_cpu": round(robot / cpu_exec, 1),
+        "cpu_s_per_pick": round(cpu_exec / picks, 4),
         "wall_s_per_pick": round(wall_exec / picks, 4),
         "robot_s_per_pick": round(robot / picks, 3),
         "wall_s_per_reset": round(wall_reset / args.scenes, 4),

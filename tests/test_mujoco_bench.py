@@ -1,0 +1,26 @@
+import argparse
+
+from mogbench.backends.mujoco.bench import run_bench, scripted_grasp
+from mogbench.paths import benchmark_scene_path
+from mogbench.scene.format import load_scene
+
+
+def test_bench_sim_reports_figures_from_real_picks():
+    figures = run_bench(argparse.Namespace(scenes=1, picks=2, objects="frictional"))
+    assert figures["picks"] == 2 and figures["objects_per_scene"] == 58
+    assert figures["real_time_factor"] > 0 and figures["real_time_factor_cpu"] > 0
+    assert 5 < figures["robot_s_per_pick"] < 12
+    assert figures["objects_in_box"] >= 1  # the scripted grasps are real, collision-free picks
+
+
+def test_scripted_grasp_keeps_the_jaws_clear_of_other_objects():
+    import numpy as np
+    import shapely
+
+    state = load_scene(benchmark_scene_path(0)).state()
+    g = scripted_grasp(state)
+    polys = [shapely.Polygon(o.vertices) for o in state.objects]
+    ax = np.array([np.cos(g.theta), np.sin(g.theta)])
+    for s in (-1, 1):
+        pad = shapely.Point(np.array([g.x, g.y]) + s * 0.0485 * ax).buffer(0.004)
+        assert not any(p.intersects(pad) for p in polys)
