@@ -56,7 +56,7 @@ class EpisodeRecorder:
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or self.path.stem)
         self.rec.set_log_time_enabled(False)  # wall-clock stamps would make two replays of one episode differ
         self.rec.set_log_tick_enabled(False)
-        self.rec.save(str(self._tmp), default_blueprint=_blueprint())
+        self.rec.save(str(self._tmp), default_blueprint=_blueprint(self.image_width))
         self.poses = PoseLogger(self.rec)
         self._n_observations = 0
         self._images_ok = True
@@ -84,6 +84,9 @@ class EpisodeRecorder:
             self.poses.log(poses, exact=True)
         self.rec.log("metrics/cleared", rr.Scalars(0.0))
         self.rec.log("metrics/on_table", rr.Scalars(float(len(scene.objects))))
+        image = self._render(backend)  # the scene as it starts, so the timeline opens on a picture
+        if image is not None:
+            self._log_image(image)
 
     def on_observe(self, observation, backend) -> None:
         t = float(backend.robot_time_s())
@@ -221,17 +224,21 @@ def _attempt_line(record) -> str:
             f"planning {record.planning_time_s:.3f} s")
 
 
-def _blueprint():
+def _blueprint(width: int):
+    """The default layout: the 3D cell beside the overhead view, the metrics and the attempt log."""
     import rerun.blueprint as rrb
 
+    h = round(width * D435_OVERHEAD.height / D435_OVERHEAD.width)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin=WORLD, name="cell"),
             rrb.Vertical(
-                rrb.Spatial2DView(origin=ov.OVERHEAD, name="overhead camera and plan"),
+                rrb.Spatial2DView(origin=ov.OVERHEAD, name="overhead camera and plan",
+                                  visual_bounds=rrb.VisualBounds2D(x_range=[0, width], y_range=[0, h])),
                 rrb.TimeSeriesView(origin="metrics", name="per-attempt metrics"),
                 rrb.TextLogView(origin="log", name="attempts"),
             ),
         ),
+        rrb.TimePanel(timeline=ROBOT_TIME, state="expanded"),
         collapse_panels=True,
     )
