@@ -86,3 +86,37 @@ def test_pose_logger_logs_only_what_moved(tmp_path):
     turned = np.array([math.cos(0.05), 0.0, 0.0, math.sin(0.05)])  # 0.1 rad about z
     assert log.log({"a": (a + 2e-3, q), "b": (b, turned)}) == 1
     rec.disconnect()
+
+
+def test_trajectory_batches_keep_only_motion(tmp_path):
+    from rerun.chunk import RrdReader
+
+    path = tmp_path / "traj.rrd"
+    rec = rr.RecordingStream("test", recording_id="traj")
+    rec.save(str(path))
+    log = PoseLogger(rec, pos_tol_m=1e-3)
+    q0 = np.array([1.0, 0.0, 0.0, 0.0])
+    qz = np.array([math.cos(0.3), 0.0, 0.0, math.sin(0.3)])  # w-x-y-z, 0.6 rad about z
+    rec.set_time("robot_time", duration=0.0)
+    log.log({"a": (np.zeros(3), q0), "b": (np.ones(3), q0)})
+    xs = [0.0, 0.01, 0.02, 0.02, 0.02]  # a moves for two samples, then rests; b never moves
+    samples = [(1.0 + 0.1 * k, {"a": (np.array([x, 0.0, 0.0]), qz if k >= 1 else q0), "b": (np.ones(3), q0)})
+               for k, x in enumerate(xs)]
+    assert log.log_trajectory(samples, "robot_time", ("attempt", 3)) == 2
+    rec.disconnect()
+    rows = []
+    for c in RrdReader(path).stream().to_chunks():
+        if c.entity_path == "/world/cell/a":
+            b = c.to_record_batch()
+            for t, tr, q in zip(b.column("robot_time").cast("int64").to_pylist(),
+                                b.column("Transform3D:translation").to_pylist(),
+                                b.column("Transform3D:quaternion").to_pylist()):
+                rows.append((t / 1e9, np.asarray(tr).ravel()[0], np.asarray(q).ravel()))
+            if "attempt" in b.schema.names:
+                assert set(b.column("attempt").to_pylist()) == {3}
+        assert c.entity_path != "/world/cell/b" or c.num_rows == 1  # only its initial pose
+    rows.sort(key=lambda r: r[0])
+    assert [r[0] for r in rows] == pytest.approx([0.0, 1.1, 1.2])
+    assert [r[1] for r in rows] == pytest.approx([0.0, 0.01, 0.02])
+    assert np.allclose(rows[-1][2], [0.0, 0.0, math.sin(0.3), math.cos(0.3)])  # stored x-y-z-w
+    assert np.allclose(log.last["a"][0], [0.02, 0, 0]) and np.allclose(log.last["a"][1], qz)

@@ -13,7 +13,7 @@ vertices and faces, which MuJoCo expresses in the geom frame.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 import rerun as rr
@@ -121,3 +121,31 @@ class PoseLogger:
             self.last[name] = (np.array(pos, float), np.array(quat, float))
             n += 1
         return n
+
+    def log_trajectory(self, samples: Sequence[tuple[float, Mapping[str, Pose]]], timeline: str,
+                       sequence: tuple[str, int] | None = None) -> int:
+        """Log ~15 Hz samples (robot time, poses) in one column batch per body:
+        a sample is kept where the body moved since the previous sample (or,
+        for the first, since it was last logged). Returns the rows logged."""
+        if not samples:
+            return 0
+        names = list(samples[0][1])
+        ts = np.array([t for t, _ in samples], float)
+        pos = np.array([[poses[n][0] for n in names] for _, poses in samples], float)  # (T, N, 3)
+        quat = np.array([[poses[n][1] for n in names] for _, poses in samples], float)  # (T, N, 4) w-x-y-z
+        prev_p = np.concatenate([[[self.last.get(n, (np.full(3, np.inf), None))[0] for n in names]], pos[:-1]])
+        prev_q = np.concatenate([[[self.last[n][1] if n in self.last else np.zeros(4) for n in names]], quat[:-1]])
+        moved = np.max(np.abs(pos - prev_p), axis=2) >= self.pos_tol
+        turned = np.abs(np.sum(quat * prev_q, axis=2)) <= self.cos_tol
+        keep = moved | turned  # (T, N)
+        rows = 0
+        for j in np.flatnonzero(keep.any(axis=0)):
+            m = keep[:, j]
+            indexes = [rr.TimeColumn(timeline, duration=ts[m])]
+            if sequence is not None:
+                indexes.append(rr.TimeColumn(sequence[0], sequence=np.full(int(m.sum()), sequence[1])))
+            self.rec.send_columns(body_entity(names[j]), indexes=indexes, columns=rr.Transform3D.columns(
+                translation=pos[m, j], quaternion=quat[m, j][:, [1, 2, 3, 0]]))  # Rerun wants x-y-z-w
+            self.last[names[j]] = (pos[m, j][-1].copy(), quat[m, j][-1].copy())
+            rows += int(m.sum())
+        return rows

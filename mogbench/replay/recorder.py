@@ -110,9 +110,8 @@ class EpisodeRecorder:
         self._log_plan(record.plan, record.grasp, record.outcome)
         if record.executed:
             trajectory = getattr(backend, "last_trajectory", None)
-            for t, poses in (trajectory() if trajectory is not None else []):
-                self._time(float(t), i)
-                self.poses.log(poses)
+            if trajectory is not None:
+                self.poses.log_trajectory(trajectory(), ROBOT_TIME, (ATTEMPT, i))
         self._time(float(record.robot_time_end_s), i)
         poses = _body_poses(backend)
         if poses:
