@@ -148,7 +148,17 @@ class EpisodeRecorder:
         self.rec.set_time(ATTEMPT, sequence=attempt)
 
     def _render(self, backend) -> np.ndarray | None:
+        model, data = getattr(backend, "model", None), getattr(backend, "data", None)
         render = getattr(backend, "render", None)
+        if model is not None and data is not None:
+            # The MuJoCo cell straight at the logged size: a quarter of the pixels of the camera's own mode.
+            import dataclasses
+
+            from mogbench.backends.mujoco.world import render_overhead
+
+            h = round(self.image_width * D435_OVERHEAD.height / D435_OVERHEAD.width)
+            spec = dataclasses.replace(D435_OVERHEAD, width=self.image_width, height=h)
+            render = lambda: render_overhead(model, data, spec)  # noqa: E731
         if render is None:
             self._images_ok = False
             return None
