@@ -119,7 +119,7 @@ def test_execution_time_is_robot_time_near_the_papers_cycle():
 def test_bad_input_is_a_failed_attempt_not_a_crash():
     b = fresh()
     out = b.execute(Grasp(0.6, 0.0, 0.0))
-    assert out.in_box == () and "outside the workspace" in out.failure
+    assert out.in_box == () and "outside the reachable area" in out.failure
     assert "not finite" in b.execute(Grasp(float("nan"), 0.0, 0.0)).failure
     assert b.robot_time_s() == 0.0  # the arm never moved
     # a workspace the UR5 cannot reach: IK fails before any motion

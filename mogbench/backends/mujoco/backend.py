@@ -21,14 +21,11 @@ from mogbench.state import ObjectState, State
 
 from . import materials
 from .kinematics import IKError
-from .outcome import ObjectPlacement, classify, on_table
+from .outcome import ObjectPlacement, classify, on_table, reachable_area
 from .pick import Cell, run_pick_cycle
 from .timing import DEFAULT_TIME_MODEL, TimeModel
 from .world import ARM_LINKS, build_world, render_overhead
 
-WORKSPACE_MARGIN_M = 0.03
-"""Grasp centres may lie this far outside the scene's workspace (objects at
-its edge have grasps beyond it); farther out is refused."""
 RECORD_HZ = 15.0
 
 Poses = dict[str, tuple[np.ndarray, np.ndarray]]
@@ -66,6 +63,7 @@ class MujocoBackend:
         model, handles = build_world(scene, self.object_set)
         data = mujoco.MjData(model)
         self.scene, self.model, self.data, self.h = scene, model, data, handles
+        self._area = reachable_area(scene.workspace)
         self._rng = random_state
         self._cell = Cell(model, data, handles, ROBOT_BASE_XY, self.time_model, self.grip_force, self._record_sample)
         self._cell.record_every = max(1, round(1.0 / RECORD_HZ / model.opt.timestep))
@@ -112,17 +110,14 @@ class MujocoBackend:
         self._trajectory = []
         if not all(math.isfinite(v) for v in commanded):
             return self._no_motion(commanded, None, perception_s, f"grasp {tuple(commanded)} is not finite")
-        ws = self.scene.workspace
-        if not (
-            ws.x[0] - WORKSPACE_MARGIN_M <= commanded.x <= ws.x[1] + WORKSPACE_MARGIN_M
-            and ws.y[0] - WORKSPACE_MARGIN_M <= commanded.y <= ws.y[1] + WORKSPACE_MARGIN_M
-        ):
+        area = self._area
+        if not area.contains(np.array([commanded.x, commanded.y]))[0]:
             return self._no_motion(
                 commanded,
                 None,
                 perception_s,
-                f"grasp centre ({commanded.x:.3f}, {commanded.y:.3f}) is outside the workspace "
-                f"x {list(ws.x)}, y {list(ws.y)}",
+                f"grasp centre ({commanded.x:.3f}, {commanded.y:.3f}) is outside the reachable area "
+                f"x {list(area.x)}, y {list(area.y)}",
             )
         u = self.uncertainty
         noise = self._rng.normal(0.0, 1.0, 3) * np.array([u.sigma_u_xy, u.sigma_u_xy, u.sigma_u_theta])
@@ -151,7 +146,7 @@ class MujocoBackend:
             after = before
         else:
             after = ObjectPlacement.read(self.data, self.h)
-        cls = classify(before, after, self.h)
+        cls = classify(before, after, self.h, self._area)
         failure = None
         if not cls.in_box:
             if log.abort is not None:
@@ -241,7 +236,7 @@ class MujocoBackend:
         h = self.h
         pos = self.data.xpos[[h.object_body[i] for i in h.object_ids]]
         heights = np.array([h.object_height[i] for i in h.object_ids])
-        return [i for i, on in zip(h.object_ids, on_table(pos, heights)) if on]
+        return [i for i, on in zip(h.object_ids, on_table(pos, heights, self._area)) if on]
 
     def _perturbed(self, state: State) -> State:
         s = self.uncertainty.sigma_x

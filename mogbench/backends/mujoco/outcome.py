@@ -10,12 +10,25 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .world import BOX_CENTRE, BOX_HEIGHT, BOX_INNER, TABLE_X, TABLE_Y, WorldHandles
+from mogbench.scene.format import Workspace
+
+from .world import BOX_CENTRE, BOX_HEIGHT, BOX_INNER, WorldHandles
 
 PUSH_THRESHOLD_M = 0.005
 """An object still on the table that moved more than this was pushed (Outcome.pushed)."""
 TOPPLE_TILT_DEG = 30.0
 """Tilt of an object's extrusion axis beyond which it no longer rests on its base."""
+WORKSPACE_MARGIN_M = 0.03
+"""The reachable table area is the scene's workspace grown by this margin:
+grasp centres may lie there (objects at the workspace edge have grasps
+beyond it), and an object pushed farther out has left the table -- the
+robot will not reach for it, just as the paper's cell only picks from its
+workspace."""
+
+
+def reachable_area(workspace: Workspace) -> Workspace:
+    m = WORKSPACE_MARGIN_M
+    return Workspace((workspace.x[0] - m, workspace.x[1] + m), (workspace.y[0] - m, workspace.y[1] + m))
 
 
 @dataclass(frozen=True)
@@ -45,9 +58,10 @@ def in_box(pos: np.ndarray) -> np.ndarray:
     return (dx < BOX_INNER[0] / 2) & (dy < BOX_INNER[1] / 2) & (pos[:, 2] > -0.01) & (pos[:, 2] < BOX_HEIGHT)
 
 
-def on_table(pos: np.ndarray, heights: np.ndarray) -> np.ndarray:
-    """Resting on the table top (not in the box, not held, not fallen)."""
-    inside = (pos[:, 0] > TABLE_X[0]) & (pos[:, 0] < TABLE_X[1]) & (pos[:, 1] > TABLE_Y[0]) & (pos[:, 1] < TABLE_Y[1])
+def on_table(pos: np.ndarray, heights: np.ndarray, area: Workspace) -> np.ndarray:
+    """Resting on the table top within the reachable ``area`` (not in the
+    box, not held, not fallen, not pushed out of reach)."""
+    inside = area.contains(pos[:, :2])
     # a toppled 20 mm prism can stand on an edge up to its half-diagonal high
     low = (pos[:, 2] > -0.005) & (pos[:, 2] < np.maximum(heights, 0.03) + 0.02)
     return inside & low & ~in_box(pos)
@@ -64,14 +78,14 @@ class Classification:
     """Neither in the box nor on the table: still in the gripper, on a box wall, or fallen."""
 
 
-def classify(before: ObjectPlacement, after: ObjectPlacement, h: WorldHandles) -> Classification:
+def classify(before: ObjectPlacement, after: ObjectPlacement, h: WorldHandles, area: Workspace) -> Classification:
     """Compare placements before and after an attempt; objects that were
     already off the table before it are not reported again."""
     ids = np.array(h.object_ids)
     heights = np.array([h.object_height[i] for i in h.object_ids])
-    was_table = on_table(before.pos, heights)
+    was_table = on_table(before.pos, heights, area)
     now_box = in_box(after.pos) & ~in_box(before.pos)
-    now_table = on_table(after.pos, heights)
+    now_table = on_table(after.pos, heights, area)
     moved = np.linalg.norm(after.pos[:, :2] - before.pos[:, :2], axis=1) > PUSH_THRESHOLD_M
     tilted = _tilt_cos(after.quat) < math.cos(math.radians(TOPPLE_TILT_DEG))
     left = was_table & ~now_table & ~now_box
