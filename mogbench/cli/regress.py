@@ -1,0 +1,69 @@
+"""``mogbench regress``: the CI regression benchmark against its baseline."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "run the reduced CI benchmark and compare PPH, success and cleared with the committed baseline"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from mogbench.paths import EXPERIMENTS_DIR
+
+    p.add_argument("--config", default=str(EXPERIMENTS_DIR / "ci.toml"), help="experiment file (default experiments/ci.toml)")
+    p.add_argument("--baseline", default=str(EXPERIMENTS_DIR / "ci_baseline.json"), help="baseline file")
+    p.add_argument("--update", action="store_true", help="write the current figures as the new baseline and show what changed")
+    p.add_argument("--out", help="results directory (default: a fresh temporary directory)")
+    p.add_argument("--workers", type=int, help="episodes in parallel (default: the config's)")
+
+
+def run(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from mogbench.harness.experiment import build_experiment, load_toml
+    from mogbench.harness.regression import compare, format_checks, load_baseline, method_figures, save_baseline
+    from mogbench.harness.results import ResultsDir, run_options
+    from mogbench.harness.runner import method_dirs, run_experiment
+    from mogbench.methods.registry import get_method
+
+    exp = build_experiment(load_toml(args.config), {"workers": args.workers})
+    tmp = None if args.out else tempfile.TemporaryDirectory(prefix="mogbench-regress-")
+    out = Path(args.out or tmp.name)  # type: ignore[union-attr]
+    try:
+        run_experiment(exp, out, progress=False)
+        figures = {}
+        for method, d in method_dirs(exp, out).items():
+            specs = exp.episode_specs(method)
+            results = ResultsDir(d, get_method(method), run_options(specs[0]))
+            figures[method] = method_figures([results.load_episode(s) for s in specs])
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    baseline_path = Path(args.baseline)
+    if args.update:
+        old = None
+        if baseline_path.exists():
+            old = load_baseline(baseline_path)["methods"]
+        save_baseline(baseline_path, figures, str(args.config))
+        if old:
+            print(format_checks(compare({m: old[m] for m in old if m in figures}, figures)))
+            new_methods = sorted(set(figures) - set(old))
+            if new_methods:
+                print(f"new methods in the baseline: {', '.join(new_methods)}")
+        else:
+            print("\n".join(f"{m}: {f}" for m, f in figures.items()))
+        print(f"baseline written: {baseline_path}")
+        return 0
+    baseline = load_baseline(baseline_path)["methods"]
+    checks = compare(baseline, figures)
+    print(format_checks(checks))
+    for m, f in figures.items():
+        print(f"{m}: full PPH (robot + planning time, machine-dependent) {f['picks_per_hour']:.1f}")
+    bad = [c for c in checks if not c.ok]
+    if bad:
+        print(f"\nREGRESSION: {len(bad)} figure(s) fell below the baseline's tolerance (see docs/results.md); "
+              "if the change is intended, refresh with: python -m mogbench regress --update")
+        return 1
+    print("\nno regression")
+    return 0

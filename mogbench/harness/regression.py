@@ -1,0 +1,116 @@
+"""CI regression of picks per hour, success rate and percent cleared.
+
+A reduced benchmark (``experiments/ci.toml``: every method, few scenes,
+short episodes) runs on every CI build and is compared with a committed
+baseline (``experiments/ci_baseline.json``). Only regressions fail the
+build; improvements are reported so the baseline can be refreshed on purpose
+(``mogbench regress --update``), which prints what changed.
+
+Which PPH: Table II's PPH divides by robot time *plus measured planning
+time*, and planning time is wall-clock time of whatever machine runs CI, so
+it is not reproducible. The regression compares ``robot_pph``: objects in
+the box per hour of robot time alone, which is a pure function of the seeds
+and the code. (The full PPH is printed beside it for information.)
+
+Tolerances (per method, on the mean over the CI scenes): the run is
+deterministic on one machine and library set, so any difference is a change
+of behaviour; the tolerances leave room for the floating-point differences
+of another CPU or a MuJoCo patch release, which can flip a marginal grasp:
+- success_rate: may drop by at most 5 percentage points;
+- cleared_pct: may drop by at most 5 percentage points;
+- robot_pph: may drop by at most 7 % (relative).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from mogbench.errors import ResultsError
+from mogbench.io import write_json_atomic
+
+BASELINE_SCHEMA = "mogbench.ci-baseline/1"
+TOLERANCES = {"success_rate": ("abs", 5.0), "cleared_pct": ("abs", 5.0), "robot_pph": ("rel", 0.07)}
+
+
+def method_figures(episode_docs: Sequence[Mapping]) -> dict[str, float]:
+    """Mean over episodes of the regressed figures, from saved episode documents."""
+    if not episode_docs:
+        raise ResultsError("no episodes to summarise")
+    n = len(episode_docs)
+    out = {"success_rate": 0.0, "cleared_pct": 0.0, "robot_pph": 0.0, "picks_per_hour": 0.0}
+    for doc in episode_docs:
+        rec, m = doc["record"], doc["metrics"]
+        out["success_rate"] += m["success_rate"] / n
+        out["cleared_pct"] += m["cleared_pct"] / n
+        out["picks_per_hour"] += m["picks_per_hour"] / n
+        hours = rec["robot_time_s"] / 3600.0
+        out["robot_pph"] += (len(rec["in_box"]) / hours if hours > 0 else 0.0) / n
+    return {k: round(v, 3) for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class Check:
+    method: str
+    metric: str
+    baseline: float
+    current: float
+    limit: float
+    """The lowest value that still passes."""
+
+    @property
+    def ok(self) -> bool:
+        return self.current >= self.limit - 1e-9
+
+    @property
+    def changed(self) -> bool:
+        return abs(self.current - self.baseline) > 1e-9
+
+
+def compare(baseline: Mapping[str, Mapping[str, float]], current: Mapping[str, Mapping[str, float]]) -> list[Check]:
+    checks = []
+    for method, base in baseline.items():
+        if method not in current:
+            raise ResultsError(f"baseline has method {method!r}, which the regression run did not produce")
+        for metric, (kind, tol) in TOLERANCES.items():
+            b, c = float(base[metric]), float(current[method][metric])
+            limit = b - tol if kind == "abs" else b * (1 - tol)
+            checks.append(Check(method, metric, b, c, limit))
+    return checks
+
+
+def load_baseline(path: Path) -> dict:
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ResultsError(f"{path}: no baseline yet; create it with: python -m mogbench regress --update") from None
+    except (OSError, json.JSONDecodeError) as e:
+        raise ResultsError(f"{path}: unreadable baseline ({e})") from None
+    if data.get("schema") != BASELINE_SCHEMA or not isinstance(data.get("methods"), dict):
+        raise ResultsError(f"{path}: not a {BASELINE_SCHEMA} baseline")
+    for method, figs in data["methods"].items():
+        missing = [k for k in TOLERANCES if k not in figs]
+        if missing:
+            raise ResultsError(f"{path}: method {method!r} lacks {', '.join(missing)}")
+    return data
+
+
+def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config: str) -> None:
+    write_json_atomic(Path(path), {
+        "schema": BASELINE_SCHEMA,
+        "config": config,
+        "tolerances": {k: {"kind": kind, "drop": tol} for k, (kind, tol) in TOLERANCES.items()},
+        "methods": {m: dict(f) for m, f in sorted(figures.items())},
+    })
+
+
+def format_checks(checks: Sequence[Check]) -> str:
+    lines = [f"{'method':<22}{'metric':<14}{'baseline':>10}{'current':>10}{'limit':>10}  result"]
+    for c in checks:
+        verdict = "ok" if c.ok else "REGRESSED"
+        if c.ok and c.changed:
+            verdict = "ok (improved)" if c.current > c.baseline else "ok (within tolerance)"
+        lines.append(f"{c.method:<22}{c.metric:<14}{c.baseline:>10.2f}{c.current:>10.2f}{c.limit:>10.2f}  {verdict}")
+    return "\n".join(lines)

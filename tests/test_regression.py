@@ -1,0 +1,51 @@
+import json
+
+import pytest
+
+from mogbench.errors import ResultsError
+from mogbench.harness.regression import compare, format_checks, load_baseline, method_figures, save_baseline
+
+
+def doc(success, cleared, in_box, robot_s, pph):
+    return {
+        "record": {"robot_time_s": robot_s, "in_box": list(range(in_box))},
+        "metrics": {"success_rate": success, "cleared_pct": cleared, "picks_per_hour": pph},
+    }
+
+
+def test_figures_average_episodes_and_use_robot_time_only():
+    f = method_figures([doc(50, 10, 6, 360, 55), doc(100, 20, 12, 360, 110)])
+    assert f["success_rate"] == 75 and f["cleared_pct"] == 15
+    assert f["robot_pph"] == pytest.approx((60 + 120) / 2)  # 6 and 12 objects in 0.1 h
+    assert f["picks_per_hour"] == pytest.approx(82.5)
+
+
+def test_only_drops_beyond_tolerance_fail():
+    base = {"m": {"success_rate": 80.0, "cleared_pct": 50.0, "robot_pph": 300.0}}
+    same = compare(base, base)
+    assert all(c.ok and not c.changed for c in same)
+    worse = compare(base, {"m": {"success_rate": 74.0, "cleared_pct": 46.0, "robot_pph": 285.0}})
+    assert {c.metric: c.ok for c in worse} == {"success_rate": False, "cleared_pct": True, "robot_pph": True}
+    pph_drop = compare(base, {"m": {"success_rate": 80.0, "cleared_pct": 50.0, "robot_pph": 270.0 - 10}})
+    assert not [c for c in pph_drop if c.metric == "robot_pph"][0].ok  # 13 % below
+    better = compare(base, {"m": {"success_rate": 99.0, "cleared_pct": 60.0, "robot_pph": 400.0}})
+    assert all(c.ok for c in better) and "improved" in format_checks(better)
+
+
+def test_missing_method_in_run_is_an_error():
+    with pytest.raises(ResultsError, match="'m'"):
+        compare({"m": {"success_rate": 1, "cleared_pct": 1, "robot_pph": 1}}, {})
+
+
+def test_baseline_round_trip_and_bad_files(tmp_path):
+    p = tmp_path / "b.json"
+    save_baseline(p, {"sog": {"success_rate": 1.0, "cleared_pct": 2.0, "robot_pph": 3.0, "picks_per_hour": 2.9}}, "ci.toml")
+    assert load_baseline(p)["methods"]["sog"]["robot_pph"] == 3.0
+    with pytest.raises(ResultsError, match="regress --update"):
+        load_baseline(tmp_path / "none.json")
+    p.write_text(json.dumps({"schema": "other"}))
+    with pytest.raises(ResultsError, match="not a"):
+        load_baseline(p)
+    p.write_text(json.dumps({"schema": "mogbench.ci-baseline/1", "methods": {"sog": {"success_rate": 1}}}))
+    with pytest.raises(ResultsError, match="lacks"):
+        load_baseline(p)
