@@ -135,7 +135,7 @@ def test_collection_resumes_and_is_deterministic(toy, tmp_path):
     collect_mod.collect_dataset("random", 3, b, max_per_scene=4, progress=lambda m: None)
     msgs: list[str] = []
     collect_mod.collect_dataset("random", 9, b, max_per_scene=4, progress=msgs.append)
-    assert msgs[0].startswith("[collect] resuming: 2 scenes with 8 samples")
+    assert msgs[0].startswith("[collect] resuming: 1 scenes with 4 samples")
     assert any("scene 1002" in m for m in msgs) and not any("scene 1000:" in m for m in msgs)
     assert (a / DATASET_NPZ).read_bytes() == (b / DATASET_NPZ).read_bytes()
     cols = load_columns(a / DATASET_NPZ)

@@ -206,38 +206,52 @@ def collect_dataset(
     opts = tuple(sorted((backend_options or {}).items()))
     make = lambda seed: ChunkTask(policy, seed, max_per_scene, config, "frictional", backend, opts)  # noqa: E731
     chunks: dict[int, dict[str, np.ndarray]] = {}
-    seed = first_seed
     t0 = time.perf_counter()
     collect_s = 0.0
 
     def total() -> int:
         return sum(len(c["label"]) for c in chunks.values())
 
-    # Resume: take the contiguous run of stored chunks.
-    while (cols := _load_chunk(_chunk_path(out_dir, seed), make(seed))) is not None:
-        chunks[seed] = cols
-        seed += 1
+    def prefix_total() -> int:
+        """Samples in the contiguous run of finished scenes from first_seed:
+        only those make the dataset, whatever order scenes finish in."""
+        n, s = 0, first_seed
+        while s in chunks:
+            n, s = n + len(chunks[s]["label"]), s + 1
+        return n
+
+    # Resume: every stored chunk of this run's settings.
+    for path in sorted((out_dir / "chunks").glob("scene_*.npz")):
+        s = int(path.stem.split("_")[1])
+        if s >= first_seed:
+            chunks[s] = _load_chunk(path, make(s))
     if chunks:
         progress(f"[collect] resuming: {len(chunks)} scenes with {total()} samples already in {out_dir / 'chunks'}")
-    while total() < n_samples:
-        per_scene = total() / len(chunks) if chunks and total() else 0.6 * max_per_scene
-        n_new = max(workers, int(np.ceil((n_samples - total()) / max(per_scene, 1.0))))
-        batch = [make(s) for s in range(seed, seed + n_new)]
-        seed += n_new
+    while prefix_total() < n_samples:
+        per_scene = total() / len(chunks) if chunks and total() else float(max_per_scene)
+        n_new = max(workers, int(np.ceil((n_samples - prefix_total()) / max(per_scene, 1.0))))
+        todo, s = [], first_seed
+        while len(todo) < n_new:
+            if s not in chunks:
+                todo.append(s)
+            s += 1
+        batch = [make(s) for s in todo]
         for _, res in run_tasks_indexed(collect_chunk, batch, workers, executor, ray_address):
             _save_chunk(out_dir, res)
             s = res["key"]["scene_seed"]
             chunks[s] = res["columns"]
             collect_s += res["seconds"]
-            el = time.perf_counter() - t0
-            done = min(total(), n_samples)
-            eta = el / max(done, 1) * (n_samples - done)
+            done = min(prefix_total(), n_samples)
             progress(f"[collect] scene {s}: {len(res['columns']['label'])} samples in {res['seconds']:.1f} s; "
-                     f"{done}/{n_samples} samples, {el:.0f} s elapsed, ~{eta:.0f} s left")
-        if not any(len(chunks[t.scene_seed]["label"]) for t in batch):
-            raise DatasetError(f"scenes {batch[0].scene_seed}..{batch[-1].scene_seed} gave no sample: "
+                     f"{done}/{n_samples} samples, {time.perf_counter() - t0:.0f} s elapsed")
+            if done >= n_samples:
+                break  # the executor cancels the scenes not started yet
+        if not any(len(chunks[t.scene_seed]["label"]) for t in batch if t.scene_seed in chunks):
+            raise DatasetError(f"scenes {todo[0]}..{todo[-1]} gave no sample: "
                                "no multi-object group has an admissible grasp")
-    used = sorted(s for s in chunks if s < seed)
+    used, s = [], first_seed
+    while s in chunks and sum(len(chunks[u]["label"]) for u in used) < n_samples:
+        used, s = used + [s], s + 1
     cols = take(concat_columns([chunks[s] for s in used]), n_samples)
     used = sorted(set(cols["scene_seed"].tolist()))
     sha = save_columns(out_dir / DATASET_NPZ, cols)
@@ -246,7 +260,8 @@ def collect_dataset(
         "schema": DATASET_SCHEMA, "name": out_dir.name, "policy": policy, "n_samples": int(len(cols["label"])),
         "histogram": {"classes": list(range(len(hist))), "counts": hist},
         "scene_seeds": [used[0], used[-1]], "n_scenes": len(used), "max_per_scene": max_per_scene,
-        "object_set": "frictional", "backend": backend, "planner_config": repr(config), "uncertainty": repr(_uncertainty()),
+        "object_set": "frictional", "backend": backend, "planner_config": repr(config),
+        "uncertainty": repr(_uncertainty()),
         "command": command, "sha256": sha,
         "wall_time_s": round(time.perf_counter() - t0, 1), "chunk_compute_s_this_run": round(collect_s, 1),
         "library_versions": library_versions(),
