@@ -42,9 +42,24 @@ def test_single_object_only_plans_singletons():
 def test_argmax_is_gamma_times_score_and_zero_scores_fall_through():
     st = make_state(square(0.0, 0, 0.025), square(0.027, 0, 0.025))
     gp = mu_mog(st, (0, 1), CFG, AREA, np.random.default_rng(0))
-    assert gp.best == int(np.argmax(gp.gamma * gp.score))
+    assert gp.best == int(np.nanargmax(gp.gamma * gp.score))
     # A scorer that predicts 0 objects for every candidate yields no grasp.
     assert plan_grasp(st, CFG, ConstantScorer(0.0), np.random.default_rng(0)).grasp is None
+
+
+def test_scorer_sees_only_candidates_with_positive_gamma_in_one_call():
+    calls = []
+
+    class Spy(ConstantScorer):
+        def score(self, state, group, cands):
+            calls.append(len(cands))
+            return super().score(state, group, cands)
+
+    st = make_state(square(0.0, 0, 0.025), square(0.027, 0, 0.025))
+    gp = mu_mog(st, (0, 1), CFG, Spy(1.0), np.random.default_rng(0))
+    assert calls == [int((gp.gamma > 0).sum())]
+    assert np.all(np.isnan(gp.score[gp.gamma == 0])) and np.all(gp.score[gp.gamma > 0] == 1.0)
+    assert None in gp.to_json()["score"] or (gp.gamma > 0).all()
 
 
 def test_scorer_with_wrong_shape_is_refused():
@@ -54,7 +69,7 @@ def test_scorer_with_wrong_shape_is_refused():
         def score(self, state, group, cands):
             return np.ones(3)
 
-    st = make_state(square(0.0, 0, 0.025))
+    st = make_state(square(0.0, 0, 0.025), square(0.2, 0, 0.025))
     with pytest.raises(PlanningError, match="bad"):
         mu_mog(st, (0,), CFG, Bad(), np.random.default_rng(0))
 

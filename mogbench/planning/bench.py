@@ -20,17 +20,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mc", type=int, default=100, help="Monte-Carlo samples per candidate")
     p.add_argument("--plans-per-scene", type=int, default=15)
     p.add_argument("--seeds", type=int, default=10, help="benchmark scenes 0..N-1")
+    p.add_argument("--scorer", default="area", help="'area' (A_T) or a model name/path, e.g. mognet")
 
 
 def run_bench(args: argparse.Namespace) -> dict:
     from mogbench.paths import benchmark_scene_path
     from mogbench.planning.config import PlannerConfig
     from mogbench.planning.mu_mog import plan_grasp
-    from mogbench.planning.scorers import IntersectionAreaScorer
+    from mogbench.cli.plan import make_scorer
     from mogbench.scene.format import load_scene
 
     config = PlannerConfig(mu=args.mu, n_mc=args.mc)
-    scorer = IntersectionAreaScorer(config.gripper)
+    scorer = make_scorer(args.scorer, config.gripper)
     times, candidates = [], 0
     for seed in range(args.seeds):
         state = load_scene(benchmark_scene_path(seed)).state()
@@ -54,5 +55,6 @@ def run_bench(args: argparse.Namespace) -> dict:
         "candidate_evaluations_per_s": round(candidates / float(t.sum())),
         "mc_condition_checks_per_s": round(candidates * config.n_mc / float(t.sum())),
         "mc_samples": config.n_mc,
+        "scorer": scorer.name,
         "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",
     }

@@ -27,7 +27,8 @@ class GroupPlan:
     gamma: np.ndarray
     """(K,) probability of satisfying the necessary conditions."""
     score: np.ndarray
-    """(K,) scorer output (N_g or A_T)."""
+    """(K,) scorer output (N_g or A_T); NaN where gamma = 0, which the scorer
+    is not asked about because gamma * N_g = 0 whatever N_g is."""
     h_star: float
     best: int | None
     """Index of argmax gamma * score, or None if that maximum is 0."""
@@ -46,7 +47,7 @@ class GroupPlan:
             "best": self.best,
             "candidates": np.round(self.cands, 6).tolist(),
             "gamma": np.round(self.gamma, 4).tolist(),
-            "score": np.round(self.score, 6).tolist(),
+            "score": [None if np.isnan(v) else round(float(v), 6) for v in self.score],
         }
 
 
@@ -96,12 +97,18 @@ def mu_mog(
         return GroupPlan(group, empty, np.zeros(0), np.zeros(0), h_star, None)
     cands = gen_grasp_cands(state, group, config.gripper, config.n_points, config.n_theta)
     gamma = necessary_conds_proba(state, group, cands, config, random_state, h_star=h_star)
-    score = np.asarray(scorer.score(state, group, cands), dtype=float) if len(cands) else np.zeros(0)
-    if score.shape != gamma.shape:
-        raise PlanningError(f"scorer {scorer.name!r} returned shape {score.shape} for {len(cands)} candidates")
+    # Score, in one batch, only the candidates that can win: gamma = 0 makes
+    # gamma * N_g = 0. Saves the scorer's cost on hopeless groups.
+    live = np.flatnonzero(gamma > 0)
+    score = np.full(len(cands), np.nan)
+    if len(live):
+        s = np.asarray(scorer.score(state, group, cands[live]), dtype=float)
+        if s.shape != live.shape:
+            raise PlanningError(f"scorer {scorer.name!r} returned shape {s.shape} for {len(live)} candidates")
+        score[live] = s
     best = None
-    if len(cands):
-        k = int(np.argmax(gamma * score))
+    if len(live):
+        k = int(live[np.argmax(gamma[live] * score[live])])
         if gamma[k] * score[k] > 0:
             best = k
     return GroupPlan(group, cands, gamma, score, h_star, best)

@@ -196,7 +196,9 @@ class EpisodeRecorder:
         else:
             self.rec.log(f"{ov.OVERHEAD}/groups", rr.Clear(recursive=False))
         cands = [np.asarray(g.get("candidates") or np.zeros((0, 3)), float).reshape(-1, 3) for g in tried]
-        value = [np.asarray(g.get("gamma") or [], float) * np.asarray(g.get("score") or [], float) for g in tried]
+        # A null score means gamma = 0 (the scorer was not asked): the product is 0.
+        value = [np.nan_to_num(np.asarray(g.get("gamma") or [], float) * np.asarray(g.get("score") or [], float))
+                 for g in tried]
         cands_all = np.vstack(cands) if cands else np.zeros((0, 3))
         value_all = np.concatenate(value) if value else np.zeros(0)
         if len(cands_all) and len(value_all) == len(cands_all):
