@@ -52,10 +52,19 @@ def _tilt_cos(quat: np.ndarray) -> np.ndarray:
     return 1 - 2 * (x * x + y * y)
 
 
+IN_BOX_MAX_Z = 0.14
+"""Highest centre [m] of an object counted in the box. Prisms released at
+the same spot stack flat, 20 mm each, so the fifth already lies above the
+8 cm rim, resting on the pile inside the box: delivered. The bound stays
+below any object still between the pads at the box pose (centre >= 0.157 m,
+pads 15 cm up)."""
+
+
 def in_box(pos: np.ndarray) -> np.ndarray:
+    """Inside the box footprint, between its floor and IN_BOX_MAX_Z."""
     dx = np.abs(pos[:, 0] - BOX_CENTRE[0])
     dy = np.abs(pos[:, 1] - BOX_CENTRE[1])
-    return (dx < BOX_INNER[0] / 2) & (dy < BOX_INNER[1] / 2) & (pos[:, 2] > -0.01) & (pos[:, 2] < BOX_HEIGHT)
+    return (dx < BOX_INNER[0] / 2) & (dy < BOX_INNER[1] / 2) & (pos[:, 2] > -0.01) & (pos[:, 2] < IN_BOX_MAX_Z)
 
 
 def on_table(pos: np.ndarray, heights: np.ndarray, area: Workspace) -> np.ndarray:

@@ -29,6 +29,7 @@ from . import materials
 
 ARM_MJCF = UR5_ROBOTIQ_DIR / "ur5_2f85.xml"
 TIMESTEP = 0.002
+NOSLIP_ITERATIONS = 10
 
 # Table top: z = 0, covering the camera view, the robot base and the box.
 TABLE_X = (-0.75, 0.75)
@@ -112,6 +113,12 @@ def configure_options(spec: mujoco.MjSpec) -> None:
     opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
     opt.iterations = 50
     opt.ls_iterations = 50  # fewer let the Newton line search stop early and launch small prisms
+    # Soft contacts let friction creep at a speed ~ force / mass: 60 N on a
+    # 5 g prism made held objects slide past each other (the jaws crept
+    # shut by ~1 mm/s) until one was squeezed out and launched. The noslip
+    # pass re-solves the friction forces without that regularisation,
+    # inside the same friction cones, so Coulomb's limit is unchanged.
+    opt.noslip_iterations = NOSLIP_ITERATIONS
     opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
 
