@@ -40,7 +40,8 @@ def test_mujoco_collect_train_plan(tmp_path):
     plan = plan_grasp(state, PlannerConfig(), scorer, np.random.default_rng(0))
     assert plan.scorer == scorer.name
     for gp in plan.tried:
-        assert set(np.unique(gp.score)) <= set(range(len(gp.group) + 1))
+        scored = gp.score[gp.gamma > 0]  # the rest are not scored (gamma * N_g = 0)
+        assert set(np.unique(scored)) <= set(range(len(gp.group) + 1))
 
 
 @pytest.mark.parametrize("name", ["mognet", "randnet"])
