@@ -53,3 +53,13 @@ def test_pad_vertices_repeats_last_vertex():
     assert np.all(out[0, 3:] == tri[-1])
     with pytest.raises(InvalidPolygonError):
         pad_vertices([tri], 2)
+
+
+def test_micrometre_rounding_does_not_make_a_convex_polygon_concave():
+    # A nearly straight vertex rounded 0.5 um inwards is still the same object.
+    v = np.array([[0, 0], [0.01, 0.0000005], [0.02, 0], [0.02, 0.02], [0, 0.02]])
+    out = as_ccw_convex(v)
+    assert len(out) == 4 and polygon_area(out) == pytest.approx(0.0004)
+    # A real concavity (0.5 mm) is still refused.
+    with pytest.raises(InvalidPolygonError, match="not convex"):
+        as_ccw_convex([[0, 0], [0.01, 0.0005], [0.02, 0], [0.02, 0.02], [0, 0.02]])

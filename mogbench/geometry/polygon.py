@@ -34,11 +34,36 @@ def polygon_centroid(v: np.ndarray) -> np.ndarray:
     return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6 * a)
 
 
+STRAIGHT_TOL_M = 1e-6
+"""A vertex closer than this to the line through its two neighbours lies on
+that line. Scene and record files store coordinates to 1 um, and rounding a
+nearly straight vertex can bend it inwards by that much: such a polygon is
+still the same convex object, not a concave one."""
+
+
+def _drop_straight_vertices(v: np.ndarray) -> np.ndarray:
+    """Remove vertices within STRAIGHT_TOL_M of the line through their
+    neighbours, one at a time (each removal changes the neighbours' lines)."""
+    while len(v) >= 3:
+        prev, nxt = np.roll(v, 1, axis=0), np.roll(v, -1, axis=0)
+        chord = nxt - prev
+        length = np.linalg.norm(chord, axis=1)
+        off = v - prev
+        dist = np.abs(chord[:, 0] * off[:, 1] - chord[:, 1] * off[:, 0]) / np.maximum(length, _EPS)
+        # a vertex that doubles back lies "on" its neighbours' line but beyond them: keep it
+        along = (off * chord).sum(axis=1) / np.maximum(length, _EPS) ** 2
+        straight = (dist < STRAIGHT_TOL_M) & (along > 0) & (along < 1)
+        if not straight.any():
+            break
+        v = np.delete(v, int(np.argmin(np.where(straight, dist, np.inf))), axis=0)
+    return v
+
+
 def as_ccw_convex(vertices: object, name: str = "polygon") -> np.ndarray:
     """Validate a convex polygon and return it as a CCW float array.
 
-    Accepts either orientation and any starting vertex. Collinear vertices are
-    removed. Raises ``InvalidPolygonError`` naming ``name`` when the input has
+    Accepts either orientation and any starting vertex. Vertices on (within
+    ``STRAIGHT_TOL_M`` of) the line through their neighbours are removed. Raises ``InvalidPolygonError`` naming ``name`` when the input has
     fewer than 3 vertices, non-finite coordinates, zero area, or is not convex
     (a non-convex or self-intersecting outline turns both ways).
     """
@@ -58,13 +83,11 @@ def as_ccw_convex(vertices: object, name: str = "polygon") -> np.ndarray:
     scale = max(float(np.abs(e).max()), _EPS)
     if np.any(np.linalg.norm(e, axis=1) < 1e-9 * scale):
         raise InvalidPolygonError(f"{name}: has repeated consecutive vertices")
-    cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
-    tol = 1e-9 * scale * scale
-    keep = np.abs(np.roll(cross, 1)) > tol  # vertex k sits between edge k-1 and edge k
-    v = v[keep]
+    v = _drop_straight_vertices(v)
     if len(v) < 3:
         raise InvalidPolygonError(f"{name}: all vertices are collinear (zero area)")
-    cross = cross[np.abs(cross) > tol]
+    e = np.roll(v, -1, axis=0) - v
+    cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
     if not (np.all(cross > 0) or np.all(cross < 0)):
         raise InvalidPolygonError(f"{name}: polygon is not convex (or is self-intersecting)")
     area = signed_area(v)
