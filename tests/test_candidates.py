@@ -30,3 +30,13 @@ def test_candidate_whose_jaw_lands_on_a_neighbour_is_rejected():
     near_centre = np.linalg.norm(cands[:, :2], axis=1) < 0.003
     assert not np.any(near_centre & np.isclose(cands[:, 2], 0.0))
     assert np.any(near_centre & np.isclose(cands[:, 2], np.pi / 2))
+
+
+def test_centres_outside_the_reachable_area_are_dropped():
+    from mogbench.scene.format import Workspace
+
+    st = make_state(square(0.0, 0.0, 0.04))
+    reach = Workspace((-1.0, 0.0), (-1.0, 1.0))  # only the object's left half
+    cands = gen_grasp_cands(st, (0,), G, reachable=reach)
+    assert len(cands) and np.all(cands[:, 0] <= 0.0)
+    assert len(gen_grasp_cands(st, (0,), G, reachable=Workspace((0.5, 0.6), (0.5, 0.6)))) == 0

@@ -194,3 +194,12 @@ def test_sim_cli_prints_the_outcome_as_json(tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
     bad = subprocess.run(cmd[:-4] + ["--objects", "sticky", "--json"], capture_output=True, text=True, cwd=REPO_ROOT, timeout=300)
     assert bad.returncode == 2 and "unknown object set" in bad.stderr
+
+
+def test_object_beyond_reach_is_seen_but_no_longer_counted_on_the_table():
+    # Object 1 starts 6 cm beyond the workspace's +x edge: past the 3 cm reach margin.
+    far = Scene((rect(0, 0.1, 0.05, 0.025, 0.07), rect(1, 0.36, 0.0, 0.03, 0.03)))
+    b = MujocoBackend(uncertainty=Uncertainty.none())
+    b.reset(far, np.random.default_rng(0))
+    assert b.objects_on_table() == 1
+    assert set(b.observe().state.ids) == {0, 1}  # the camera sees it; grasps must avoid it

@@ -80,7 +80,7 @@ class FrictionlessMogPlanner:
             if h_star > gripper.max_opening:
                 tried.append(GroupPlan(group, np.zeros((0, 3)), np.zeros(0), np.zeros(0), h_star, None))
                 continue
-            cands = gen_grasp_cands(state, group, gripper, cfg.n_points, cfg.n_theta)
+            cands = gen_grasp_cands(state, group, gripper, cfg.n_points, cfg.n_theta, cfg.reachable)
             ok = necessary_conds_nominal(state, group, cands, cfg, h_star=h_star).astype(float)
             area = intersection_areas(state, group, cands, gripper).sum(axis=1) if len(cands) else np.zeros(0)
             order = [int(k) for k in np.argsort(-area * ok, kind="stable") if ok[k] > 0]

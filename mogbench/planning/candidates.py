@@ -10,6 +10,7 @@ import shapely
 from mogbench.geometry.jaws import jaw_collisions
 from mogbench.geometry.polygon import pad_vertices
 from mogbench.gripper import GripperSpec
+from mogbench.scene.format import Workspace
 from mogbench.state import State
 
 N_V_MAX = 8
@@ -44,16 +45,26 @@ def hull_cover_points(hull: np.ndarray, n_points: int) -> np.ndarray:
 
 
 def gen_grasp_cands(
-    state: State, group: tuple[int, ...], gripper: GripperSpec, n_points: int = 25, n_theta: int = 12
+    state: State,
+    group: tuple[int, ...],
+    gripper: GripperSpec,
+    n_points: int = 25,
+    n_theta: int = 12,
+    reachable: Workspace | None = None,
 ) -> np.ndarray:
     """(K, 3) candidates [x, y, theta], K <= n_points * n_theta; theta is the
-    closing-axis direction, n_theta values evenly over [0, pi)."""
+    closing-axis direction, n_theta values evenly over [0, pi). Centres
+    outside ``reachable`` (the robot's pick area) are dropped."""
     group_v = [state.by_id(i).vertices for i in group]
     pts = np.vstack(group_v)
     hull = np.asarray(shapely.convex_hull(shapely.MultiPoint(pts)).exterior.coords)[:-1] if len(group_v) else pts
     if len(hull) < 3:
         hull = pts
     centres = hull_cover_points(hull, n_points)
+    if reachable is not None:
+        centres = centres[reachable.contains(centres)]
+        if len(centres) == 0:
+            return np.zeros((0, 3))
     thetas = np.arange(n_theta) * (np.pi / n_theta)
     cands = np.column_stack(
         [np.repeat(centres, n_theta, axis=0), np.tile(thetas, len(centres))]

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from mogbench.errors import PlanningError
 from mogbench.gripper import ROBOTIQ_2F85, GripperSpec
+from mogbench.scene.format import DEFAULT_REACHABLE, Workspace
 
 FRICTIONAL_MU = 0.5
 """mu of the frictional necessary conditions (paper Sec. VII-A (iii))."""
@@ -35,6 +36,8 @@ class PlannerConfig:
     single_object_only: bool = False
     """Frictional SOG: plan for single-object groups only."""
     gripper: GripperSpec = ROBOTIQ_2F85
+    reachable: Workspace | None = DEFAULT_REACHABLE
+    """Where grasp centres may lie (the robot's pick area); None: anywhere."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.mu) and self.mu >= 0):

@@ -95,7 +95,7 @@ def mu_mog(
         # diameter condition: gamma = 0 for all, without generating any.
         empty = np.zeros((0, 3))
         return GroupPlan(group, empty, np.zeros(0), np.zeros(0), h_star, None)
-    cands = gen_grasp_cands(state, group, config.gripper, config.n_points, config.n_theta)
+    cands = gen_grasp_cands(state, group, config.gripper, config.n_points, config.n_theta, config.reachable)
     gamma = necessary_conds_proba(state, group, cands, config, random_state, h_star=h_star)
     # Score, in one batch, only the candidates that can win: gamma = 0 makes
     # gamma * N_g = 0. Saves the scorer's cost on hopeless groups.

@@ -56,6 +56,9 @@ class Workspace:
         p = np.atleast_2d(points)
         return (p[:, 0] >= self.x[0]) & (p[:, 0] <= self.x[1]) & (p[:, 1] >= self.y[0]) & (p[:, 1] <= self.y[1])
 
+    def grown(self, margin: float) -> Workspace:
+        return Workspace((self.x[0] - margin, self.x[1] + margin), (self.y[0] - margin, self.y[1] + margin))
+
     def outline(self) -> np.ndarray:
         (x0, x1), (y0, y1) = self.x, self.y
         return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
@@ -66,6 +69,12 @@ class Workspace:
 # comfortably inside the UR5's 0.85 m reach with the gripper pointing down.
 DEFAULT_WORKSPACE = Workspace(x=(-0.30, 0.30), y=(-0.22, 0.22))
 ROBOT_BASE_XY = (0.0, -0.45)
+REACH_MARGIN_M = 0.03
+"""The robot picks from the workspace grown by this margin: objects at the
+workspace edge have grasp centres just beyond it. An object pushed farther
+out is beyond reach: it has left the table for the benchmark (not cleared),
+though the camera still sees it and the planner still avoids it."""
+DEFAULT_REACHABLE = DEFAULT_WORKSPACE.grown(REACH_MARGIN_M)
 
 
 @dataclass(frozen=True)

@@ -16,12 +16,12 @@ from mogbench.camera import D435_OVERHEAD
 from mogbench.errors import BackendError, ConfigError
 from mogbench.geometry.polygon import polygon_centroid
 from mogbench.grasp import Grasp
-from mogbench.scene.format import ROBOT_BASE_XY, Scene
+from mogbench.scene.format import ROBOT_BASE_XY, Scene, Workspace
 from mogbench.state import ObjectState, State
 
 from . import materials
 from .kinematics import IKError
-from .outcome import ObjectPlacement, classify, on_table, reachable_area
+from .outcome import TABLE_AREA, ObjectPlacement, classify, on_table, reachable_area
 from .pick import Cell, run_pick_cycle
 from .timing import DEFAULT_TIME_MODEL, TimeModel
 from .world import ARM_LINKS, build_world, render_overhead
@@ -172,8 +172,9 @@ class MujocoBackend:
         )
 
     def objects_on_table(self) -> int:
+        """Objects still within reach: those beyond it are lost, like fallen ones."""
         self._require()
-        return len(self._on_table_ids())
+        return len(self._on_table_ids(self._area))
 
     def robot_time_s(self) -> float:
         return self._robot_time if self._cell is not None else 0.0
@@ -185,11 +186,13 @@ class MujocoBackend:
     # --- beyond the protocol: state, replay -------------------------------------------------
 
     def true_state(self) -> State:
-        """The objects on the table as they are, outlines from their poses
-        (a toppled one as the convex hull of its projected prism)."""
+        """The objects on the table top as they are, outlines from their poses
+        (a toppled one as the convex hull of its projected prism). Objects
+        pushed beyond reach are included: the camera sees them and grasps
+        must not land on them."""
         self._require()
         objs = []
-        for oid in self._on_table_ids():
+        for oid in self._on_table_ids(TABLE_AREA):
             b = self.h.object_body[oid]
             r = self.data.xmat[b].reshape(3, 3)
             pts = self._local[oid] @ r.T + self.data.xpos[b]
@@ -232,11 +235,11 @@ class MujocoBackend:
             raise BackendError("MujocoBackend: call reset(scene, random_state) first")
         return self._cell
 
-    def _on_table_ids(self) -> list[int]:
+    def _on_table_ids(self, area: Workspace) -> list[int]:
         h = self.h
         pos = self.data.xpos[[h.object_body[i] for i in h.object_ids]]
         heights = np.array([h.object_height[i] for i in h.object_ids])
-        return [i for i, on in zip(h.object_ids, on_table(pos, heights, self._area)) if on]
+        return [i for i, on in zip(h.object_ids, on_table(pos, heights, area)) if on]
 
     def _perturbed(self, state: State) -> State:
         s = self.uncertainty.sigma_x

@@ -10,25 +10,22 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from mogbench.scene.format import Workspace
+from mogbench.scene.format import REACH_MARGIN_M, Workspace
 
-from .world import BOX_CENTRE, BOX_HEIGHT, BOX_INNER, WorldHandles
+from .world import BOX_CENTRE, BOX_HEIGHT, BOX_INNER, TABLE_X, TABLE_Y, WorldHandles
 
 PUSH_THRESHOLD_M = 0.005
 """An object still on the table that moved more than this was pushed (Outcome.pushed)."""
 TOPPLE_TILT_DEG = 30.0
 """Tilt of an object's extrusion axis beyond which it no longer rests on its base."""
-WORKSPACE_MARGIN_M = 0.03
-"""The reachable table area is the scene's workspace grown by this margin:
-grasp centres may lie there (objects at the workspace edge have grasps
-beyond it), and an object pushed farther out has left the table -- the
-robot will not reach for it, just as the paper's cell only picks from its
-workspace."""
+TABLE_AREA = Workspace(TABLE_X, TABLE_Y)
+"""The whole table top: what the camera sees and the planner must avoid."""
 
 
 def reachable_area(workspace: Workspace) -> Workspace:
-    m = WORKSPACE_MARGIN_M
-    return Workspace((workspace.x[0] - m, workspace.x[1] + m), (workspace.y[0] - m, workspace.y[1] + m))
+    """The pick area of a scene: an object beyond it has left the table for the
+    benchmark (see ``mogbench.scene.format.REACH_MARGIN_M``)."""
+    return workspace.grown(REACH_MARGIN_M)
 
 
 @dataclass(frozen=True)
