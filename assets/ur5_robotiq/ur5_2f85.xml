@@ -95,12 +95,15 @@
                     <geom name="housing" class="gripper_collision" type="box" size="0.045 0.0335 0.045" pos="0 0 0.056"/>
                     <site name="tcp" pos="0 0 0.1415" size="0.004"/>
                     <site name="pad_bottom" pos="0 0 0.16" size="0.003"/>
-                    <!-- left finger: x < 0, closes towards +x; pad inner face at x = -0.0425 when open -->
+                    <!-- left finger: x < 0, closes towards +x; pad inner face at x = -0.0425 when open.
+                         The pad's collision box spans the whole 12 mm finger thickness: a 3 mm
+                         half-thickness box let a squeezed prism's vertex tunnel past its mid-plane
+                         and stay embedded (held with the jaws open). -->
                     <body name="left_finger" pos="0 0 0" gravcomp="1">
                       <inertial pos="-0.048 0 0.13" mass="0.05" diaginertia="2e-5 2e-5 1e-5"/>
                       <joint name="left_finger" class="finger" axis="1 0 0"/>
                       <geom name="left_finger_link" class="gripper_collision" type="box" size="0.003 0.011 0.0295" pos="-0.0515 0 0.1305"/>
-                      <geom name="left_pad" class="gripper_collision" type="box" size="0.003 0.011 0.0185" pos="-0.0455 0 0.1415" rgba="0.25 0.25 0.27 1"/>
+                      <geom name="left_pad" class="gripper_collision" type="box" size="0.006 0.011 0.0185" pos="-0.0485 0 0.1415" rgba="0.25 0.25 0.27 1"/>
                       <geom type="box" size="0.003 0.011 0.0295" pos="-0.0515 0 0.1305"/>
                       <geom type="box" size="0.003 0.011 0.0185" pos="-0.0455 0 0.1415" rgba="0.25 0.25 0.27 1"/>
                     </body>
@@ -108,7 +111,7 @@
                       <inertial pos="0.048 0 0.13" mass="0.05" diaginertia="2e-5 2e-5 1e-5"/>
                       <joint name="right_finger" class="finger" axis="-1 0 0"/>
                       <geom name="right_finger_link" class="gripper_collision" type="box" size="0.003 0.011 0.0295" pos="0.0515 0 0.1305"/>
-                      <geom name="right_pad" class="gripper_collision" type="box" size="0.003 0.011 0.0185" pos="0.0455 0 0.1415" rgba="0.25 0.25 0.27 1"/>
+                      <geom name="right_pad" class="gripper_collision" type="box" size="0.006 0.011 0.0185" pos="0.0485 0 0.1415" rgba="0.25 0.25 0.27 1"/>
                       <geom type="box" size="0.003 0.011 0.0295" pos="0.0515 0 0.1305"/>
                       <geom type="box" size="0.003 0.011 0.0185" pos="0.0455 0 0.1415" rgba="0.25 0.25 0.27 1"/>
                     </body>
