@@ -24,8 +24,13 @@ from mogbench.methods.base import MethodSpec, Planner
 from mogbench.methods.paper import TABLE2
 from mogbench.state import State
 
-MAX_SIMS_PER_GROUP = 6
-MAX_SIMS_PER_PLAN = 24
+# Few rollouts per group, many per plan: late in an episode most multi-object
+# groups fail in simulation, and a tight plan budget spent on them never
+# reached the single objects the model would lift (episodes ended on
+# "no grasp" with half the table left). 60 rollouts of ~0.05 s keep the
+# worst case near the paper's 2.21 s mean.
+MAX_SIMS_PER_GROUP = 3
+MAX_SIMS_PER_PLAN = 60
 
 try:
     from mogbench.planning.mu_mog import Plan as _PlanBase
