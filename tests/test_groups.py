@@ -24,3 +24,14 @@ def test_group_size_is_capped_at_n_g_max_keeping_the_nearest():
     groups = create_obj_groups(st, G, max_group_size=4)
     assert max(len(g) for g in groups) == 4
     assert (0, 1, 2, 3) in groups
+
+
+def test_equal_sizes_are_shuffled_by_the_generator_and_reproducibly():
+    import numpy as np
+
+    st = make_state(*(square(0.1 * k, 0, 0.01) for k in range(8)))
+    groups = create_obj_groups(st, G)
+    a = rank_obj_groups(groups, np.random.default_rng(1))
+    b = rank_obj_groups(groups, np.random.default_rng(1))
+    c = rank_obj_groups(groups, np.random.default_rng(2))
+    assert a == b and a != c and sorted(a) == sorted(groups)

@@ -73,7 +73,7 @@ class FrictionlessMogPlanner:
 
         t0 = time.perf_counter()
         cfg, gripper = self.config, self.config.gripper
-        groups = rank_obj_groups(create_obj_groups(state, gripper, cfg.max_group_size))
+        groups = rank_obj_groups(create_obj_groups(state, gripper, cfg.max_group_size), random_state)
         tried: list[GroupPlan] = []
         sims: list[dict] = []
         d_star: dict[int, float] = {}

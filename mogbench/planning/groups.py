@@ -29,6 +29,16 @@ def create_obj_groups(state: State, gripper: GripperSpec, max_group_size: int = 
     return list(groups)
 
 
-def rank_obj_groups(groups: list[tuple[int, ...]]) -> list[tuple[int, ...]]:
-    """Largest first; ties keep a deterministic (lexicographic) order."""
-    return sorted(groups, key=lambda g: (-len(g), g))
+def rank_obj_groups(
+    groups: list[tuple[int, ...]], random_state: np.random.Generator | None = None
+) -> list[tuple[int, ...]]:
+    """Largest first (Alg. 1, RankObjGroups). The paper ranks by size only;
+    groups of equal size come in random order from ``random_state``, so that
+    after a failed pick the next plan does not return to the very same group
+    by a fixed tie-break (a lexicographic one made Frictional SOG retry one
+    toppled object until its episode ended). Without a generator the ties are
+    lexicographic."""
+    if random_state is None:
+        return sorted(groups, key=lambda g: (-len(g), g))
+    order = random_state.permutation(len(groups))
+    return sorted((groups[k] for k in order), key=len, reverse=True)

@@ -130,7 +130,7 @@ def plan_grasp(
         groups = create_obj_groups(state, config.gripper, config.max_group_size)
         if config.single_object_only:
             groups = [g for g in groups if len(g) == 1]
-        groups = rank_obj_groups(groups)
+        groups = rank_obj_groups(groups, random_state)
     tried: list[GroupPlan] = []
     d_star: dict[int, float] = {}
     for group in groups:
