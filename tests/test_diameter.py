@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from mogbench.errors import PlanningError
+from mogbench.errors import InvalidPolygonError, PlanningError
 from mogbench.geometry import min_final_diameter, min_width
 from mogbench.geometry.diameter import equilibrium_widths
 from mogbench.geometry.polygon import as_ccw_convex, rotate
@@ -24,7 +24,10 @@ def convex_polygons(draw):
     hull = shapely.convex_hull(shapely.MultiPoint(pts))
     if hull.geom_type != "Polygon" or hull.area < 1e-7:
         return as_ccw_convex([[0, 0], [0.03, 0], [0.01, 0.02]])
-    return as_ccw_convex(np.asarray(hull.exterior.coords)[:-1])
+    try:
+        return as_ccw_convex(np.asarray(hull.exterior.coords)[:-1])
+    except InvalidPolygonError:  # near-duplicate hull points: not a polygon of interest
+        assume(False)
 
 
 def test_rectangle_frictionless_admits_parallel_edges():
