@@ -20,26 +20,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--png", metavar="FILE", help="draw the scene with the chosen grasp")
 
 
-def make_scorer(name: str, gripper):  # type: ignore[no-untyped-def]
-    from mogbench.planning.scorers import IntersectionAreaScorer
-
-    if name == "area":
-        return IntersectionAreaScorer(gripper)
-    from mogbench.learning import load_mognet
-
-    return load_mognet(name)
-
-
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from mogbench.planning.config import PlannerConfig
     from mogbench.planning.mu_mog import plan_grasp
+    from mogbench.planning.scorers import scorer_by_name
     from mogbench.scene.format import load_scene
 
     scene = load_scene(args.scene)
     config = PlannerConfig(mu=args.mu, n_mc=args.mc, single_object_only=args.single)
-    scorer = make_scorer(args.scorer, config.gripper)
+    scorer = scorer_by_name(args.scorer, config.gripper)
     plan = plan_grasp(scene.state(), config, scorer, np.random.default_rng(args.seed))
     if args.png:
         from mogbench.scene.draw import draw_scene

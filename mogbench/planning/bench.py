@@ -27,11 +27,11 @@ def run_bench(args: argparse.Namespace) -> dict:
     from mogbench.paths import benchmark_scene_path
     from mogbench.planning.config import PlannerConfig
     from mogbench.planning.mu_mog import plan_grasp
-    from mogbench.cli.plan import make_scorer
+    from mogbench.planning.scorers import scorer_by_name
     from mogbench.scene.format import load_scene
 
     config = PlannerConfig(mu=args.mu, n_mc=args.mc)
-    scorer = make_scorer(args.scorer, config.gripper)
+    scorer = scorer_by_name(args.scorer, config.gripper)
     times, candidates = [], 0
     for seed in range(args.seeds):
         state = load_scene(benchmark_scene_path(seed)).state()

@@ -36,3 +36,13 @@ class IntersectionAreaScorer:
 
     def score(self, state: State, group: tuple[int, ...], cands: np.ndarray) -> np.ndarray:
         return intersection_areas(state, group, cands, self.gripper).sum(axis=1)
+
+
+def scorer_by_name(name: str, gripper: GripperSpec) -> Scorer:
+    """``"area"`` for the A_T heuristic, otherwise a MOG-Net model name
+    (``mognet``, ``randnet``) or model directory (``mogbench.learning``)."""
+    if name == "area":
+        return IntersectionAreaScorer(gripper)
+    from mogbench.learning import load_mognet
+
+    return load_mognet(name)
