@@ -96,3 +96,12 @@ def test_finite_for_the_whole_object_set():
         d = min_final_diameter(o.vertices, 0.5)
         assert np.isfinite(d)
         assert min_width(o.vertices) - 1e-12 <= d <= 0.085
+
+
+@settings(max_examples=150, deadline=None)
+@given(convex_polygons(), st.floats(0.01, 2.0))
+def test_equals_the_minimum_width_for_a_parallel_jaw_gripper(v, mu):
+    # At the minimum width the opposite support's foot lies on the flush edge
+    # (else turning the caliper would narrow it): a frictionless antipodal
+    # grasp, so friction cannot lower d*_f below it (docs/planning.md).
+    assert min_final_diameter(v, mu) == pytest.approx(min_width(v), rel=1e-9, abs=1e-12)

@@ -35,7 +35,13 @@ edges, and a vertex whose foot falls on the opposite edge -- have zero jaw
 offset and are admitted at mu = 0.01, which a literal 5-point sampling of the
 contacts on the edge would miss.
 
-Properties (tested): d*_f >= the minimum width; non-increasing in mu;
+Consequence: at the minimum width, the support point opposite the flush
+edge has its foot on that edge (otherwise turning the caliper towards it
+would narrow the width), which is a frictionless antipodal grasp. So for a
+parallel-jaw gripper d*_f equals the polygon's minimum width for every
+mu >= 0: friction cannot lower a single object's d*_f (docs/planning.md).
+
+Properties (tested): d*_f >= the minimum width, and equal to it; non-increasing in mu;
 invariant under rotation, translation, reversal and a change of starting
 vertex; at most the polygon's diameter (the farthest vertex pair is always
 an equilibrium), hence finite for every mu >= 0.
