@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mogbench.geometry.polygon import as_ccw_convex
+from mogbench.geometry.polygon import as_ccw_convex, polygon_centroid
 
 
 @dataclass(frozen=True)
@@ -28,8 +28,6 @@ class ObjectState:
 
     @property
     def centroid(self) -> np.ndarray:
-        from mogbench.geometry.polygon import polygon_centroid
-
         return polygon_centroid(self.vertices)
 
     def to_json(self) -> dict:

@@ -12,7 +12,7 @@ import numpy as np
 
 from mogbench.scene.format import REACH_MARGIN_M, Workspace
 
-from .world import BOX_CENTRE, BOX_HEIGHT, BOX_INNER, TABLE_X, TABLE_Y, WorldHandles
+from .world import BOX_CENTRE, BOX_INNER, TABLE_X, TABLE_Y, WorldHandles
 
 PUSH_THRESHOLD_M = 0.005
 """An object still on the table that moved more than this was pushed (Outcome.pushed)."""
