@@ -9,6 +9,7 @@ by the planner.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -26,9 +27,16 @@ class ObjectState:
         v.setflags(write=False)
         object.__setattr__(self, "vertices", v)
 
-    @property
+    @cached_property
     def centroid(self) -> np.ndarray:
-        return polygon_centroid(self.vertices)
+        c = polygon_centroid(self.vertices)
+        c.setflags(write=False)
+        return c
+
+    @cached_property
+    def circumradius(self) -> float:
+        """Largest distance from the centroid to a vertex [m]."""
+        return float(np.linalg.norm(self.vertices - self.centroid, axis=1).max())
 
     def to_json(self) -> dict:
         return {"id": int(self.id), "vertices": np.round(self.vertices, 6).tolist()}
@@ -62,9 +70,16 @@ class State:
 
     def centroids(self) -> np.ndarray:
         """(N, 2) array of object centroids, in state order."""
-        if not self.objects:
-            return np.zeros((0, 2))
-        return np.array([o.centroid for o in self.objects])
+        return self._centroids.copy()
+
+    @cached_property
+    def _centroids(self) -> np.ndarray:
+        return np.array([o.centroid for o in self.objects]).reshape(-1, 2)
+
+    @cached_property
+    def circumradii(self) -> np.ndarray:
+        """(N,) each object's circumradius about its centroid, in state order."""
+        return np.array([o.circumradius for o in self.objects])
 
     def subset(self, ids: tuple[int, ...] | list[int]) -> State:
         return State(tuple(self.by_id(i) for i in ids))

@@ -105,3 +105,15 @@ def test_equals_the_minimum_width_for_a_parallel_jaw_gripper(v, mu):
     # (else turning the caliper would narrow it): a frictionless antipodal
     # grasp, so friction cannot lower d*_f below it (docs/planning.md).
     assert min_final_diameter(v, mu) == pytest.approx(min_width(v), rel=1e-9, abs=1e-12)
+
+
+@settings(max_examples=50, deadline=None)
+@given(convex_polygons(), st.floats(0.01, 2.0), st.floats(-np.pi, np.pi))
+def test_memo_returns_the_computed_value_for_moved_and_unmoved_objects(v, mu, angle):
+    from mogbench.geometry.diameter import min_final_diameter_ccw, min_final_diameter_memo
+
+    moved = rotate(v, angle) + 0.1
+    assert min_final_diameter_memo(v, mu) == min_final_diameter_ccw(v, mu)
+    assert min_final_diameter_memo(v, mu) == min_final_diameter_ccw(v, mu)  # the remembered value
+    assert min_final_diameter_memo(moved, mu) == min_final_diameter_ccw(moved, mu)
+    assert min_final_diameter_memo(v, 2 * mu) == min_final_diameter_ccw(v, 2 * mu)  # mu is in the key

@@ -72,3 +72,48 @@ def test_intersection_areas_sum_to_the_objects_inside():
     st = make_state(square(0.0, 0, 0.02), square(0.022, 0, 0.02))
     areas = intersection_areas(st, (0, 1), np.array([[0.011, 0.0, 0.0]]), CFG.gripper)
     assert areas[0] == pytest.approx([0.02 * 0.02, 0.02 * 0.02], rel=1e-6)
+
+
+def _benchmark_groups(seed: int, max_groups: int):
+    from mogbench.paths import benchmark_scene_path
+    from mogbench.planning.groups import create_obj_groups
+    from mogbench.scene.format import load_scene
+
+    state = load_scene(benchmark_scene_path(seed)).state()
+    groups = [g for g in create_obj_groups(state, CFG.gripper) if len(g) > 1][:max_groups]
+    return state, groups
+
+
+@pytest.mark.parametrize("sigma", [0.002, 0.006])
+def test_sample_screen_is_exact_on_benchmark_groups(sigma):
+    """The screen may only reject pairs the full band clipping rejects:
+    gamma with and without it must agree exactly, at the paper's noise and at
+    three times it (more samples near the screen's margins)."""
+    from mogbench.planning.necessary_conds import (
+        draw_perturbations,
+        min_group_diameter,
+        perturbed_conds_proba,
+        screen_samples,
+    )
+
+    cfg = PlannerConfig(sigma_u=(sigma, sigma, np.radians(1000 * sigma)), sigma_x=sigma, n_mc=60)
+    state, groups = _benchmark_groups(1, 12)
+    rng = np.random.default_rng(3)
+    rejected = 0
+    for group in groups:
+        cands = gen_grasp_cands(state, group, cfg.gripper)
+        h_star = min_group_diameter(state, group, cfg.mu)
+        pert = draw_perturbations(len(group), cfg, rng)
+        fast = perturbed_conds_proba(state, group, cands, cfg.gripper, h_star, pert)
+        full = perturbed_conds_proba(state, group, cands, cfg.gripper, h_star, pert, screen=False)
+        assert np.array_equal(fast, full), group
+        rejected += (~screen_samples(state, group, cands, cfg.gripper, h_star, pert)).sum()
+    assert rejected > 0  # the screen is exercised, not vacuous
+
+
+def test_candidates_share_the_monte_carlo_samples():
+    # Common random numbers: a repeated candidate gets exactly the same gamma.
+    st = make_state(square(0.0, 0, 0.02), square(0.022, 0, 0.02))
+    marginal = np.array([[0.011, 0.021, 0.0]] * 3 + [[0.011, 0.0, 0.0]])
+    g = necessary_conds_proba(st, (0, 1), marginal, CFG, np.random.default_rng(0))
+    assert g[0] == g[1] == g[2] and 0 < g[0] < g[3]

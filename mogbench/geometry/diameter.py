@@ -49,6 +49,7 @@ an equilibrium), hence finite for every mu >= 0.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -114,3 +115,16 @@ def min_final_diameter_ccw(v: np.ndarray, mu: float, n_samples: int = 5) -> floa
     ``as_ccw_convex`` (e.g. an ``ObjectState``): the planner's hot path."""
     v = v - v.mean(axis=0)  # conditioning only; widths are translation-free
     return float(equilibrium_widths(v, candidate_axes(v, mu, n_samples), mu).min())
+
+
+@functools.lru_cache(maxsize=4096)
+def _cached(vertex_bytes: bytes, mu: float, n_samples: int) -> float:
+    v = np.frombuffer(vertex_bytes).reshape(-1, 2)
+    return min_final_diameter_ccw(v, mu, n_samples)
+
+
+def min_final_diameter_memo(v: np.ndarray, mu: float, n_samples: int = 5) -> float:
+    """``min_final_diameter_ccw`` remembered by the exact vertex values: an
+    object that has not moved since the last plan (most of a table) costs a
+    lookup, and a moved one is recomputed, never approximated."""
+    return _cached(np.ascontiguousarray(v, dtype=float).tobytes(), float(mu), int(n_samples))

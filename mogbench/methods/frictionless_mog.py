@@ -76,12 +76,11 @@ class FrictionlessMogPlanner:
         groups = rank_obj_groups(create_obj_groups(state, gripper, cfg.max_group_size), random_state)
         tried: list[GroupPlan] = []
         sims: list[dict] = []
-        d_star: dict[int, float] = {}
         fallback: tuple[int, int, int] | None = None  # (n lifted, group index, candidate)
         for group in groups:
             if len(sims) >= self.max_sims_per_plan:
                 break
-            h_star = min_group_diameter(state, group, cfg.mu, cfg.n_contact_samples, d_star)
+            h_star = min_group_diameter(state, group, cfg.mu, cfg.n_contact_samples)
             if h_star > gripper.max_opening:
                 tried.append(GroupPlan(group, np.zeros((0, 3)), np.zeros(0), np.zeros(0), h_star, None))
                 continue

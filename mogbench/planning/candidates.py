@@ -73,11 +73,8 @@ def gen_grasp_cands(
     centre = centres.mean(axis=0)
     spread = np.linalg.norm(centres - centre, axis=1).max()
     reach = gripper.max_opening / 2 + gripper.finger_thickness + gripper.pad_width / 2
-    near = []
-    for o in state.objects:
-        radius = np.linalg.norm(o.vertices - o.vertices.mean(axis=0), axis=1).max()
-        if np.linalg.norm(o.vertices.mean(axis=0) - centre) <= spread + reach + radius:
-            near.append(o.vertices)
+    dist = np.linalg.norm(state.centroids() - centre, axis=1)
+    near = [state.objects[i].vertices for i in np.flatnonzero(dist <= spread + reach + state.circumradii)]
     if near:
         hit = jaw_collisions(
             pad_vertices(near, max(N_V_MAX, max(len(v) for v in near))), cands, gripper.max_opening, gripper.pad_width, gripper.finger_thickness

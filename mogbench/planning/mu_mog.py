@@ -84,12 +84,9 @@ def mu_mog(
     config: PlannerConfig,
     scorer: Scorer,
     random_state: np.random.Generator,
-    d_star: dict[int, float] | None = None,
 ) -> GroupPlan:
-    """Alg. 2: candidates, their gamma and score, and argmax gamma * score.
-
-    ``d_star`` caches d*_f per object id across the groups of one plan."""
-    h_star = min_group_diameter(state, group, config.mu, config.n_contact_samples, d_star)
+    """Alg. 2: candidates, their gamma and score, and argmax gamma * score."""
+    h_star = min_group_diameter(state, group, config.mu, config.n_contact_samples)
     if h_star > config.gripper.max_opening:
         # h_0 never exceeds the opening, so no candidate can satisfy the
         # diameter condition: gamma = 0 for all, without generating any.
@@ -132,9 +129,8 @@ def plan_grasp(
             groups = [g for g in groups if len(g) == 1]
         groups = rank_obj_groups(groups, random_state)
     tried: list[GroupPlan] = []
-    d_star: dict[int, float] = {}
     for group in groups:
-        gp = mu_mog(state, group, config, scorer, random_state, d_star)
+        gp = mu_mog(state, group, config, scorer, random_state)
         tried.append(gp)
         if gp.best is not None:
             return Plan(

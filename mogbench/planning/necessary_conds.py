@@ -18,9 +18,11 @@ What NecessaryCondsProba perturbs, per Monte-Carlo sample:
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from mogbench.geometry.diameter import min_final_diameter_ccw
+from mogbench.geometry.diameter import min_final_diameter_memo
 from mogbench.geometry.jaws import areas_in_jaws, band_extents, to_grasp_frame
 from mogbench.geometry.polygon import pad_vertices
 from mogbench.gripper import GripperSpec
@@ -37,16 +39,9 @@ def group_vertices(state: State, group: tuple[int, ...]) -> np.ndarray:
     return pad_vertices(polys, max(len(v) for v in polys))
 
 
-def min_group_diameter(
-    state: State, group: tuple[int, ...], mu: float, n_samples: int = 5, cache: dict[int, float] | None = None
-) -> float:
-    """h*_f = sum of the objects' d*_f (paper Eq. 2). ``cache`` keeps d*_f per
-    object id across the groups of one plan (objects recur in many groups)."""
-    cache = {} if cache is None else cache
-    for i in group:
-        if i not in cache:
-            cache[i] = min_final_diameter_ccw(state.by_id(i).vertices, mu, n_samples)
-    return float(sum(cache[i] for i in group))
+def min_group_diameter(state: State, group: tuple[int, ...], mu: float, n_samples: int = 5) -> float:
+    """h*_f = sum of the objects' d*_f (paper Eq. 2)."""
+    return float(sum(min_final_diameter_memo(state.by_id(i).vertices, mu, n_samples) for i in group))
 
 
 def conditions_hold(u: np.ndarray, w: np.ndarray, gripper: GripperSpec, h_star: float) -> np.ndarray:
@@ -81,6 +76,32 @@ def necessary_conds_nominal(
     return conditions_hold(u, w, config.gripper, h_star)
 
 
+class Perturbations(NamedTuple):
+    """S Monte-Carlo samples (du, dx) for an n_o-object group.
+
+    Every candidate of the group is evaluated under the same S samples
+    (common random numbers): each gamma is still an unbiased S-sample
+    estimate, and differences in gamma between candidates -- which is what
+    the argmax of mu-MOG compares -- reflect the candidates, not the draw."""
+
+    d_c: np.ndarray
+    """(S, 2) grasp-centre offsets du_x, du_y [m]."""
+    d_th: np.ndarray
+    """(S,) grasp-angle offsets du_theta [rad]."""
+    d_x: np.ndarray
+    """(S, n_o, 2) rigid translation dx_i of each group object [m]."""
+
+
+def draw_perturbations(n_o: int, config: PlannerConfig, random_state: np.random.Generator) -> Perturbations:
+    f32 = np.float32
+    sx, sy, sth = config.sigma_u
+    s = config.n_mc
+    d_c = random_state.standard_normal((s, 2), dtype=f32) * np.array([sx, sy], dtype=f32)
+    d_th = random_state.standard_normal(s, dtype=f32) * f32(sth)
+    d_x = random_state.standard_normal((s, n_o, 2), dtype=f32) * f32(config.sigma_x)
+    return Perturbations(d_c, d_th, d_x)
+
+
 def necessary_conds_proba(
     state: State,
     group: tuple[int, ...],
@@ -91,38 +112,105 @@ def necessary_conds_proba(
 ) -> np.ndarray:
     """(K,) gamma: the fraction of ``config.n_mc`` perturbed samples in which
     candidate k satisfies the necessary conditions."""
-    k, s, n_o = len(cands), config.n_mc, len(group)
+    k = len(cands)
     if k == 0:
         return np.zeros(0)
     if h_star is None:
         h_star = min_group_diameter(state, group, config.mu, config.n_contact_samples)
-    sx, sy, sth = config.sigma_u
-    f32 = np.float32
-    d_c = random_state.standard_normal((k, s, 2), dtype=f32) * np.array([sx, sy], dtype=f32)
-    d_th = random_state.standard_normal((k, s), dtype=f32) * f32(sth)
-    d_x = random_state.standard_normal((k, s, n_o, 2), dtype=f32) * f32(config.sigma_x)
+    pert = draw_perturbations(len(group), config, random_state)
     if h_star > config.gripper.max_opening:
         return np.zeros(k)  # h_0 <= opening always: no sample can pass
+    return perturbed_conds_proba(state, group, cands, config.gripper, h_star, pert)
+
+
+def perturbed_conds_proba(
+    state: State,
+    group: tuple[int, ...],
+    cands: np.ndarray,
+    gripper: GripperSpec,
+    h_star: float,
+    pert: Perturbations,
+    screen: bool = True,
+) -> np.ndarray:
+    """(K,) gamma for the samples ``pert``.
+
+    Most (candidate, sample) pairs fail for a reason visible from each
+    object's extent along the perturbed axes alone -- some object lies
+    beside the jaws. ``screen_samples`` finds those cheaply and exactly (it
+    only ever rejects pairs that the full test rejects), so the band
+    clipping runs on the remaining pairs only; ``screen=False`` runs it on
+    all of them, which gives the same gamma and exists to test that."""
+    k, s = len(cands), len(pert.d_th)
+    if screen:
+        kk, ss = np.nonzero(screen_samples(state, group, cands, gripper, h_star, pert))
+    else:
+        kk, ss = np.divmod(np.arange(k * s), s)
     # Nominal grasp-frame coordinates, rotated by d_theta and shifted by each
     # object's offset from the perturbed grasp centre. float32 is ample
     # (micrometres at table scale) and halves the memory traffic; chunks of
-    # candidates keep the (V, n_o, chunk, S) temporaries in cache.
-    u0, w0 = _frames(state, group, cands)  # (V, n_o, K)
-    th = cands[:, 2, None].astype(f32) + d_th  # (K, S)
-    off = (d_x - d_c[:, :, None, :]).transpose(2, 0, 1, 3)  # (n_o, K, S, 2)
-    cos_t, sin_t = np.cos(th), np.sin(th)
-    off_u = off[..., 0] * cos_t + off[..., 1] * sin_t
-    off_w = off[..., 1] * cos_t - off[..., 0] * sin_t
-    c, sn = np.cos(d_th), np.sin(d_th)  # (K, S)
-    u0, w0 = u0.astype(f32)[..., None], w0.astype(f32)[..., None]  # (V, n_o, K, 1)
-    gamma = np.empty(k)
-    step = max(1, _CHUNK_ELEMENTS // (s * n_o * u0.shape[0]))
-    for a in range(0, k, step):
-        b = slice(a, a + step)
-        u = u0[:, :, b] * c[b] + w0[:, :, b] * sn[b] + off_u[:, b]
-        w = w0[:, :, b] * c[b] - u0[:, :, b] * sn[b] + off_w[:, b]
-        gamma[b] = conditions_hold(u, w, config.gripper, h_star).mean(axis=-1)
-    return gamma
+    # pairs keep the (V, n_o, chunk) temporaries in cache.
+    f32 = np.float32
+    u0, w0 = (a.astype(f32) for a in _frames(state, group, cands))  # (V, n_o, K)
+    passed = np.zeros(len(kk), dtype=bool)
+    step = max(1, _CHUNK_ELEMENTS // (len(group) * u0.shape[0]))
+    for a in range(0, len(kk), step):
+        pk, ps = kk[a : a + step], ss[a : a + step]
+        th = cands[pk, 2].astype(f32) + pert.d_th[ps]
+        c, sn = np.cos(pert.d_th[ps]), np.sin(pert.d_th[ps])
+        off = (pert.d_x[ps] - pert.d_c[ps][:, None, :]).transpose(1, 0, 2)  # (n_o, P, 2)
+        cos_t, sin_t = np.cos(th), np.sin(th)
+        u_, w_ = u0[:, :, pk], w0[:, :, pk]
+        u = u_ * c + w_ * sn + (off[..., 0] * cos_t + off[..., 1] * sin_t)
+        w = w_ * c - u_ * sn + (off[..., 1] * cos_t - off[..., 0] * sin_t)
+        passed[a : a + step] = conditions_hold(u, w, gripper, h_star)
+    return np.bincount(kk[passed], minlength=k) / s
+
+
+_SUPPORT_ANGLES = 512
+"""Directions at which each object's support function is tabulated."""
+
+
+def screen_samples(
+    state: State,
+    group: tuple[int, ...],
+    cands: np.ndarray,
+    gripper: GripperSpec,
+    h_star: float,
+    pert: Perturbations,
+) -> np.ndarray:
+    """(K, S) False where sample s of candidate k certainly fails.
+
+    Every object must reach into S, so its extent along the perturbed jaw
+    axis w must meet the band and its extent along the closing axis u must
+    meet the opening; and h_0 cannot exceed the span of those u-extents.
+    The extents come from each object's support function h_i, tabulated at
+    512 directions: h_i is Lipschitz in the angle with constant r_i (the
+    object's circumradius), so widening each looked-up extent by r_i * pi/512
+    (plus float32 rounding) keeps the screen conservative."""
+    m, eps = _SUPPORT_ANGLES, 1e-5
+    polys = [state.by_id(i).vertices for i in group]
+    centres = np.array([p.mean(axis=0) for p in polys])  # any interior point works
+    phi = np.arange(m) * (2 * np.pi / m)
+    dirs = np.stack([np.cos(phi), np.sin(phi)])  # (2, M)
+    table = np.stack([((p - c) @ dirs).max(axis=0) for p, c in zip(polys, centres)])  # (n_o, M)
+    radius = np.array([np.linalg.norm(p - c, axis=1).max() for p, c in zip(polys, centres)])
+    table = (table + (radius * np.pi / m + eps)[:, None]).astype(np.float32).ravel()
+    th = cands[:, 2, None] + pert.d_th[None]  # (K, S), float64
+    j = np.rint(th * (m / (2 * np.pi))).astype(np.int64) % m
+    rows = (np.arange(len(group)) * m)[:, None, None]
+    ext = lambda q: table[rows + (j + q) % m]  # support towards th + q * 2pi/M
+    cos_t, sin_t = np.cos(th).astype(np.float32), np.sin(th).astype(np.float32)
+    # Offset of each object's reference point from the perturbed grasp centre.
+    d = (centres[None, None] - cands[:, None, None, :2]).astype(np.float32) + (pert.d_x - pert.d_c[:, None])[None]
+    d = d.transpose(2, 0, 1, 3)  # (n_o, K, S, 2)
+    u_c = d[..., 0] * cos_t + d[..., 1] * sin_t
+    w_c = d[..., 1] * cos_t - d[..., 0] * sin_t
+    half_u, half_w = gripper.max_opening / 2, gripper.pad_width / 2
+    w_ok = (w_c + ext(m // 4) > -half_w) & (w_c - ext(-m // 4) < half_w)
+    u_hi, u_lo = u_c + ext(0), u_c - ext(m // 2)
+    ok = (w_ok & (u_hi > -half_u) & (u_lo < half_u)).all(axis=0)
+    span = np.minimum(u_hi.max(axis=0), half_u) - np.maximum(u_lo.min(axis=0), -half_u)
+    return ok & (span >= h_star)
 
 
 def intersection_areas(
