@@ -18,6 +18,20 @@ from mogbench.state import ObjectState, State
 DEFAULT_GATE_M = 0.03
 # Outlines whose areas differ by more than this factor are not the same object.
 MAX_AREA_RATIO = 1.5
+# Nor are outlines whose compactness (perimeter^2 / area) differs by more than
+# this factor: it tells a triangle (>= 20.8) from a square (16) or an octagon
+# (13.3) of similar area, which the area check alone paired after a push left
+# one beside the other's old place.
+MAX_COMPACTNESS_RATIO = 1.15
+
+
+def _compactness(v: np.ndarray) -> float:
+    perimeter = float(np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1).sum())
+    return perimeter**2 / max(polygon_area(v), 1e-12)
+
+
+def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.maximum(a[:, None], b[None, :]) / np.maximum(np.minimum(a[:, None], b[None, :]), 1e-12)
 
 
 @dataclass(frozen=True)
@@ -37,11 +51,10 @@ def track(prev: State, new: State, next_id: int, gate_m: float = DEFAULT_GATE_M)
     pairs: dict[int, int] = {}
     if len(pc) and len(nc):
         cost = np.linalg.norm(nc[:, None, :] - pc[None, :, :], axis=2)
-        na = np.array([polygon_area(o.vertices) for o in new.objects])
-        pa = np.array([polygon_area(o.vertices) for o in prev.objects])
-        ratio = np.maximum(na[:, None], pa[None, :]) / np.maximum(np.minimum(na[:, None], pa[None, :]), 1e-12)
+        area = _ratio(*(np.array([polygon_area(o.vertices) for o in s.objects]) for s in (new, prev)))
+        shape = _ratio(*(np.array([_compactness(o.vertices) for o in s.objects]) for s in (new, prev)))
         big = 1e6
-        cost = np.where((cost <= gate_m) & (ratio <= MAX_AREA_RATIO), cost, big)
+        cost = np.where((cost <= gate_m) & (area <= MAX_AREA_RATIO) & (shape <= MAX_COMPACTNESS_RATIO), cost, big)
         rows, cols = linear_sum_assignment(cost)
         pairs = {int(i): int(j) for i, j in zip(rows, cols) if cost[i, j] < big}
     objects: list[ObjectState] = []
