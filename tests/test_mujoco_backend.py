@@ -44,6 +44,21 @@ def test_isolated_prism_grasped_across_its_narrow_width_lands_in_the_box(object_
     assert [o.id for o in b.observe().state.objects] == [1]
 
 
+def test_a_delivered_object_is_taken_out_of_the_box_and_sleeps_on_the_floor():
+    from mogbench.backends.mujoco.world import FLOOR_Z, STORE_XY
+
+    b = fresh()
+    assert b.execute(Grasp(0.1, 0.05, 0.0)).in_box == (0,)
+    body = b.h.object_body[0]
+    x, y, z = b.data.xpos[body]
+    assert x > STORE_XY[0] - 1e-3 and y > STORE_XY[1] - 1e-3 and z == pytest.approx(FLOOR_Z + 0.01, abs=1e-3)
+    # Picking the other object neither counts the stored one again nor wakes it.
+    assert b.execute(Grasp(-0.2, -0.1, 0.0)).in_box == (1,)
+    assert b.data.xpos[b.h.object_body[0]] == pytest.approx([x, y, z], abs=1e-4)
+    assert not b.data.body_awake[body]
+    assert b.objects_on_table() == 0
+
+
 def test_object_wider_than_the_stroke_fails_at_the_descent():
     b = fresh()
     # 100 mm along the closing axis: both pads (at +-45.5 mm) come down on its top

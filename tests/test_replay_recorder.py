@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from mogbench.backends.mujoco.world import ARM_LINKS, BOX_CENTRE, BOX_INNER
+from mogbench.backends.mujoco.world import ARM_LINKS, BOX_CENTRE, BOX_HEIGHT, BOX_INNER, STORE_XY
 from mogbench.harness.records import strip_measured
 from mogbench.paths import benchmark_scene_path
 from mogbench.replay.inspect import read_replay, scalar_series
@@ -137,10 +137,14 @@ def test_poses_follow_the_physics(recorded):
         assert inside.sum() > 20  # ~15 Hz over a ~10 s pick cycle
         assert np.ptp(xyz[inside], axis=0).max() > 0.1
     assert rec["in_box"], "the small scene's episode should put something in the box"
-    for oid in rec["in_box"]:
-        _, p = _translations(path, f"/world/cell/obj_{oid}")
-        last = p[-1]
-        assert abs(last[0] - BOX_CENTRE[0]) < BOX_INNER[0] / 2 and abs(last[1] - BOX_CENTRE[1]) < BOX_INNER[1] / 2
+    for a in rec["attempts"]:
+        for oid in a["outcome"]["in_box"]:
+            t_obj, p = _translations(path, f"/world/cell/obj_{oid}")
+            during = p[(t_obj > a["robot_time_start_s"]) & (t_obj <= a["robot_time_end_s"])]
+            boxed = (np.abs(during[:, 0] - BOX_CENTRE[0]) < BOX_INNER[0] / 2) & (
+                np.abs(during[:, 1] - BOX_CENTRE[1]) < BOX_INNER[1] / 2) & (during[:, 2] < BOX_HEIGHT)
+            assert boxed[-2], during[-3:]  # in the box when its attempt ended ...
+            assert p[-1][0] > STORE_XY[0] - 1e-3 and p[-1][2] < 0  # ... then the box is emptied onto the floor
     untouched = set(o["id"] for o in _episode(recorded / "rec")["scene"]["objects"]) - set(rec["in_box"])
     for oid in untouched:  # objects left on the table stay on it
         _, p = _translations(path, f"/world/cell/obj_{oid}")

@@ -21,10 +21,10 @@ from mogbench.state import ObjectState, State
 
 from . import materials
 from .kinematics import IKError
-from .outcome import TABLE_AREA, ObjectPlacement, classify, on_table, reachable_area
+from .outcome import TABLE_AREA, ObjectPlacement, classify, in_box, on_table, reachable_area
 from .pick import Cell, run_pick_cycle
 from .timing import DEFAULT_TIME_MODEL, TimeModel
-from .world import ARM_LINKS, build_world, render_overhead
+from .world import ARM_LINKS, FLOOR_Z, STORE_PITCH, STORE_XY, build_world, render_overhead
 
 RECORD_HZ = 15.0
 
@@ -147,6 +147,7 @@ class MujocoBackend:
         else:
             after = ObjectPlacement.read(self.data, self.h)
         cls = classify(before, after, self.h, self._area)
+        self._empty_box(after)
         failure = None
         if not cls.in_box:
             if log.abort is not None:
@@ -247,6 +248,22 @@ class MujocoBackend:
             return state
         shifts = self._rng.normal(0.0, s, (len(state), 2))
         return State(tuple(ObjectState(o.id, o.vertices + d) for o, d in zip(state.objects, shifts)))
+
+    def _empty_box(self, placement: ObjectPlacement) -> None:
+        """Take every object that is in the box out of the simulation, as an
+        operator emptying the box would: once counted, it can no longer
+        matter to the table, but a pile of up to 58 prisms, woken by every
+        drop, made late attempts three times slower to simulate. Each goes
+        to its own spot on the floor, far from the cell, where it sleeps."""
+        m, d, h = self.model, self.data, self.h
+        for k in np.flatnonzero(in_box(placement.pos)):
+            oid = h.object_ids[k]
+            qa, da = h.object_qpos[oid], h.object_dof[oid]
+            d.qpos[qa : qa + 3] = (STORE_XY[0] + STORE_PITCH * (k % 8), STORE_XY[1] + STORE_PITCH * (k // 8),
+                                   FLOOR_Z + h.object_height[oid] / 2)
+            d.qpos[qa + 3 : qa + 7] = (1.0, 0.0, 0.0, 0.0)
+            d.qvel[da : da + 6] = 0.0
+        mujoco.mj_forward(m, d)
 
     def _no_motion(self, commanded: Grasp, executed: Grasp | None, perception_s: float, reason: str) -> Outcome:
         return Outcome(

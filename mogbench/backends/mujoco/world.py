@@ -43,6 +43,15 @@ BOX_INNER = (0.20, 0.16)
 BOX_WALL = 0.005
 BOX_HEIGHT = 0.08
 
+# An invisible floor a table's height below the top: what falls off the
+# table comes to rest (and to sleep) instead of falling forever, and objects
+# taken out of the box are stored on it far from the cell.
+FLOOR_Z = -0.75
+STORE_XY = (1.2, 0.8)
+"""Corner of the 8 x 8 grid on the floor, beyond the table's +x edge, where
+emptied-box objects are kept (inside the backend's 3 m sanity radius)."""
+STORE_PITCH = 0.12
+
 ACRYLIC_DENSITY = 1190.0
 DEFAULT_HEIGHT = 0.02
 
@@ -193,6 +202,13 @@ def _add_static_box(body: mujoco.MjsBody, name: str, half: Sequence[float], pos:
 
 
 def add_table_and_box(spec: mujoco.MjSpec) -> None:
+    floor = spec.worldbody.add_geom()
+    floor.name = "floor"
+    floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+    floor.size = [0.0, 0.0, 1.0]  # infinite
+    floor.pos = [0.0, 0.0, FLOOR_Z]
+    floor.rgba = [0.0, 0.0, 0.0, 0.0]  # not rendered: the camera image is unchanged
+    floor.contype, floor.conaffinity = 1, 2
     table = spec.worldbody.add_body()
     table.name = "table"
     cx, cy = (TABLE_X[0] + TABLE_X[1]) / 2, (TABLE_Y[0] + TABLE_Y[1]) / 2
