@@ -40,6 +40,11 @@ NEIGHBOUR_RADIUS_M = 0.08
 LIFT_M = 0.08
 CLOSE_S = 0.70
 """Long enough to close fully at the 2F-85's top speed (85 mm at 150 mm/s) and settle."""
+STALL_SPEED_M_S = 0.002
+STALL_LAG_M = 0.003
+STALL_STEPS = 25
+"""The close ends early once both jaws have rested this many steps (50 ms)
+this far behind their targets: they hold what they will hold."""
 LIFT_S = 0.40
 LIFTED_Z_M = 0.04
 """An object whose centre rose this far counts as picked."""
@@ -69,6 +74,10 @@ class SimPredictor:
         # No sleeping: a rollout is short, and a mocap-driven jaw does not
         # wake the island of objects it squeezes.
         spec.option.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        # No noslip pass: it stops the slow creep of squeezed prisms (~1 mm/s)
+        # over a pick cycle of seconds, which a ~1 s rollout cannot see. On
+        # 109 benchmark rollouts it changed 2 predictions and cost 30 % more.
+        spec.option.noslip_iterations = 0
         floor = spec.worldbody.add_geom()
         floor.name = "table"
         floor.type = mujoco.mjtGeom.mjGEOM_PLANE
@@ -81,6 +90,8 @@ class SimPredictor:
         self._mj = mujoco
         self._hand_q = [self.model.joint(n).qposadr[0] for n in ("hand_x", "hand_y", "hand_z", "hand_yaw")]
         self._obj_z = {i: self.model.body(name).id for i, name in self.bodies.items()}
+        self._finger_q = [self.model.joint(f"{side}_slide").qposadr[0] for side in ("left", "right")]
+        self._finger_v = [self.model.joint(f"{side}_slide").dofadr[0] for side in ("left", "right")]
         self._close_steps = int(CLOSE_S / self.model.opt.timestep)
         self._lift_steps = int(LIFT_S / self.model.opt.timestep)
 
@@ -153,9 +164,19 @@ class SimPredictor:
         # objects at a real closing speed instead of slamming into them.
         half_open = self.gripper.max_opening / 2
         per_step = self.gripper.speed_range[1] / 2 * m.opt.timestep
+        still = 0
         for k in range(self._close_steps):
             d.ctrl[4:] = min(half_open, (k + 1) * per_step) + 0.01
             mj.mj_step(m, d)
+            # Both jaws at rest well short of their targets: they are
+            # squeezing something and the rest of the close would only wait.
+            resting = np.abs(d.qvel[self._finger_v]).max() < STALL_SPEED_M_S
+            blocked = (d.ctrl[4:] - d.qpos[self._finger_q]).min() > STALL_LAG_M
+            still = still + 1 if resting and blocked else 0
+            if still >= STALL_STEPS:
+                break
+        if d.qpos[self._finger_q].min() > half_open - 1e-4:
+            return Prediction(())  # the jaws closed on nothing: no lift needed to know
         for k in range(self._lift_steps):
             d.ctrl[2] = z0 + LIFT_M * (k + 1) / self._lift_steps
             mj.mj_step(m, d)
