@@ -27,8 +27,8 @@ from mogbench.state import State
 # Few rollouts per group, many per plan: late in an episode most multi-object
 # groups fail in simulation, and a tight plan budget spent on them never
 # reached the single objects the model would lift (episodes ended on
-# "no grasp" with half the table left). 60 rollouts of ~0.05 s keep the
-# worst case near the paper's 2.21 s mean.
+# "no grasp" with half the table left). 60 rollouts of ~0.02 s keep the
+# worst case (~1.2 s) below the paper's 2.21 s mean.
 MAX_SIMS_PER_GROUP = 3
 MAX_SIMS_PER_PLAN = 60
 
