@@ -66,7 +66,7 @@ class MujocoBackend:
         self._area = reachable_area(scene.workspace)
         self._rng = random_state
         self._cell = Cell(model, data, handles, ROBOT_BASE_XY, self.time_model, self.grip_force, self._record_sample)
-        self._cell.record_every = max(1, round(1.0 / RECORD_HZ / model.opt.timestep))
+        self._cell.record_period_s = 1.0 / RECORD_HZ
         try:
             self._cell.place_arm(self._cell.home_q())
         except IKError as e:

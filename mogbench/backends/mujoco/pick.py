@@ -10,8 +10,9 @@ numerical blow-up, deadline) ends the attempt with a stated reason.
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import mujoco
@@ -23,16 +24,16 @@ from mogbench.gripper import ROBOTIQ_2F85
 from .kinematics import IKError, Pose, forward_kinematics, solve_ik, top_down_rotation
 from .timing import TimeModel
 from .trajectory import TRANSIT_SPACING, JointTrajectory, hold, move_linear
-from .world import BOX_CENTRE, WorldHandles
+from .world import BOX_CENTRE, GRASP_TIMESTEP, WorldHandles
 
 PAD_BOTTOM_OFFSET = 0.16
 """Flange to pad bottom along the tool axis [m] (site ``pad_bottom`` in the MJCF)."""
 HOME_SEED = np.array([-math.pi / 2, -1.6, 1.6, -1.57, -1.57, 0.0])
 """Elbow up, wrist down: the branch every pick stays in."""
-CHECK_EVERY = 10
-"""Steps between event checks (20 ms)."""
-SANITY_EVERY = 50
-"""Steps between checks for a numerical blow-up (100 ms)."""
+CHECK_S = 0.02
+"""Time between event checks."""
+SANITY_S = 0.1
+"""Time between checks for a numerical blow-up."""
 MAX_OBJECT_SPEED = 20.0
 """[m/s] An object squeezed out of a 60 N grasp can leave at a few m/s (real
 ones do); beyond this it is a numerical blow-up."""
@@ -81,17 +82,27 @@ class Cell:
         time_model: TimeModel,
         grip_force: float,
         recorder: Callable[[mujoco.MjData], None] | None = None,
-        record_every: int = 33,
+        record_period_s: float = 1 / 15,
     ) -> None:
         self.model, self.data, self.h = model, data, handles
         self.base_xy = base_xy
         self.tm = time_model
         self.recorder = recorder
-        self.record_every = record_every
+        self.record_period_s = record_period_s
+        self._next_record = 0.0
         self.set_grip_force(grip_force)
         self.obj_qpos = np.array([handles.object_qpos[i] for i in handles.object_ids])
         self.obj_dof = np.array([handles.object_dof[i] for i in handles.object_ids])
-        self._steps = 0
+
+    @contextlib.contextmanager
+    def timestep(self, dt: float) -> Iterator[float]:
+        """Run the enclosed phases with MuJoCo steps of ``dt``."""
+        opt = self.model.opt
+        saved, opt.timestep = opt.timestep, dt
+        try:
+            yield dt
+        finally:
+            opt.timestep = saved
 
     # --- configuration ---------------------------------------------------------------------
 
@@ -178,16 +189,18 @@ class Cell:
         ctrl[:, h.arm_pos_act] = traj.q
         ctrl[:, h.arm_vel_act] = traj.qd
         ctrl[:, h.gripper_act] = gripper_ref
-        record, every = self.recorder, self.record_every
+        record = self.recorder
+        check_every = max(1, round(CHECK_S / m.opt.timestep))
+        sanity_every = max(1, round(SANITY_S / m.opt.timestep))
         for k in range(n):
             d.ctrl[:] = ctrl[k]
             mujoco.mj_step(m, d)
-            self._steps += 1
-            if record is not None and self._steps % every == 0:
+            if record is not None and d.time >= self._next_record:
                 record(d)
-            if k % SANITY_EVERY == SANITY_EVERY - 1 or k == n - 1:
+                self._next_record = d.time + self.record_period_s
+            if k % sanity_every == sanity_every - 1 or k == n - 1:
                 self._check_sane(phase)
-            if k % CHECK_EVERY == CHECK_EVERY - 1 or k == n - 1:
+            if k % check_every == check_every - 1 or k == n - 1:
                 if watch is not None:
                     reason = watch()
                     if reason is not None:
@@ -272,32 +285,33 @@ def run_pick_cycle(cell: Cell, grasp: Grasp) -> PickLog:
             _retreat(cell, home, log)
         return log
     try:
-        # Close: ramp the target at the set speed to fully closed; the force
-        # limit of the actuator is the grip force once the jaws stall.
         full = ROBOTIQ_2F85.max_opening
-        c0 = cell.closure()
-        n_ramp = max(1, math.ceil((full - c0) / tm.gripper_close_speed / dt))
-        ramp = np.linspace(c0, full, n_ramp + 1)[1:]
-        stall = _StallDetector(cell)
-        n_close = n_ramp + math.ceil(0.5 / dt)  # deadline: the ramp plus 0.5 s
-        ref = np.concatenate([ramp, np.full(n_close - n_ramp, full)])
-        cell.run("closing", hold(descend.q_end, n_close * dt, dt), ref, stop_when=stall)
-        cell.run("closing", hold(descend.q_end, tm.grip_settle_s, dt), full)
-        mark("close")
         lift_to = flange_pose(cell.base_xy, grasp.x, grasp.y, theta, tm.transit_height)
-        lift = move_linear(descend.q_end, at, lift_to, tm.approach_limits(), dt)
-        cell.run("lift", lift, full)
-        mark("lift")
-        log.final_opening_m = cell.opening()
-        log.lifted = cell.lifted_objects()
-        to_box = move_linear(lift.q_end, lift_to, home, tm.transit_limits(), dt, TRANSIT_SPACING)
-        cell.run("transit to the box", to_box, full)
-        mark("transit to box")
-        n_open = max(1, math.ceil(full / tm.gripper_open_speed / dt))
-        opening = np.linspace(full, 0.0, n_open + 1)[1:]
-        cell.run("release", hold(to_box.q_end, n_open * dt, dt), opening)
-        cell.run("release", hold(to_box.q_end, tm.release_settle_s, dt), 0.0)
-        mark("release")
+        with cell.timestep(GRASP_TIMESTEP) as fine:
+            # Close: ramp the target at the set speed to fully closed; the force
+            # limit of the actuator is the grip force once the jaws stall.
+            c0 = cell.closure()
+            n_ramp = max(1, math.ceil((full - c0) / tm.gripper_close_speed / fine))
+            ramp = np.linspace(c0, full, n_ramp + 1)[1:]
+            stall = _StallDetector(cell)
+            n_close = n_ramp + math.ceil(0.5 / fine)  # deadline: the ramp plus 0.5 s
+            ref = np.concatenate([ramp, np.full(n_close - n_ramp, full)])
+            cell.run("closing", hold(descend.q_end, n_close * fine, fine), ref, stop_when=stall)
+            cell.run("closing", hold(descend.q_end, tm.grip_settle_s, fine), full)
+            mark("close")
+            lift = move_linear(descend.q_end, at, lift_to, tm.approach_limits(), fine)
+            cell.run("lift", lift, full)
+            mark("lift")
+            log.final_opening_m = cell.opening()
+            log.lifted = cell.lifted_objects()
+            to_box = move_linear(lift.q_end, lift_to, home, tm.transit_limits(), fine, TRANSIT_SPACING)
+            cell.run("transit to the box", to_box, full)
+            mark("transit to box")
+            n_open = max(1, math.ceil(full / tm.gripper_open_speed / fine))
+            opening = np.linspace(full, 0.0, n_open + 1)[1:]
+            cell.run("release", hold(to_box.q_end, n_open * fine, fine), opening)
+            cell.run("release", hold(to_box.q_end, tm.release_settle_s, fine), 0.0)
+            mark("release")
     except IKError as e:
         log.abort = PickAborted(f"unreachable during the pick: {e}", "unreachable")
     except PickAborted as e:

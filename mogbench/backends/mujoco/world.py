@@ -29,6 +29,12 @@ from . import materials
 
 ARM_MJCF = UR5_ROBOTIQ_DIR / "ur5_2f85.xml"
 TIMESTEP = 0.002
+GRASP_TIMESTEP = 0.001
+"""Steps from the moment the jaws close until the release: whenever they
+squeeze or carry objects. At 2 ms, squeezing a cluster sometimes shot prisms
+off the table at metres per second (six such events of a Table II run,
+replayed with 1 ms steps: five became ordinary grasps or misses, one
+remained). The empty-handed transit and descent keep 2 ms."""
 NOSLIP_ITERATIONS = 10
 
 # Table top: z = 0, covering the camera view, the robot base and the box.
