@@ -59,6 +59,23 @@ def test_a_delivered_object_is_taken_out_of_the_box_and_sleeps_on_the_floor():
     assert b.objects_on_table() == 0
 
 
+@pytest.mark.parametrize("z, unstable", [(None, False), (1.0, True)])
+def test_an_object_far_away_is_a_blow_up_only_in_the_air(z, unstable):
+    import mujoco
+
+    from mogbench.backends.mujoco.world import FLOOR_Z
+
+    b = fresh()
+    qa = b.h.object_qpos[1]
+    b.data.qpos[qa : qa + 3] = (3.5, 0.0, FLOOR_Z + 0.015 if z is None else z)  # lying on the floor, or launched
+    mujoco.mj_forward(b.model, b.data)
+    out = b.execute(Grasp(0.1, 0.05, 0.0))
+    if unstable:
+        assert out.in_box == () and "object 1 flew off" in out.failure
+    else:
+        assert out.in_box == (0,) and out.failure is None
+
+
 def test_object_wider_than_the_stroke_fails_at_the_descent():
     b = fresh()
     # 100 mm along the closing axis: both pads (at +-45.5 mm) come down on its top

@@ -24,7 +24,7 @@ from mogbench.gripper import ROBOTIQ_2F85
 from .kinematics import IKError, Pose, forward_kinematics, solve_ik, top_down_rotation
 from .timing import TimeModel
 from .trajectory import TRANSIT_SPACING, JointTrajectory, hold, move_linear
-from .world import BOX_CENTRE, GRASP_TIMESTEP, WorldHandles
+from .world import BOX_CENTRE, FLOOR_Z, GRASP_TIMESTEP, WorldHandles
 
 PAD_BOTTOM_OFFSET = 0.16
 """Flange to pad bottom along the tool axis [m] (site ``pad_bottom`` in the MJCF)."""
@@ -40,7 +40,10 @@ ones do); beyond this it is a numerical blow-up."""
 MAX_OBJECT_SPIN = 1000.0
 """[rad/s] likewise for rotation."""
 WORLD_RADIUS = 3.0
-"""[m] an object farther than this from the cell has been launched."""
+"""[m] an object farther than this from the cell, and not lying on the floor,
+has been launched. One on the floor is only lost: a low-friction prism that
+fell off the table can slide that far, and flagging it would fail every later
+attempt of the episode."""
 
 
 class PickAborted(Exception):
@@ -164,7 +167,7 @@ class Cell:
             bad = (
                 (np.linalg.norm(v[:, :3], axis=1) > MAX_OBJECT_SPEED)
                 | (np.abs(v[:, 3:]).max(axis=1) > MAX_OBJECT_SPIN)
-                | (np.linalg.norm(p, axis=1) > WORLD_RADIUS)
+                | ((np.linalg.norm(p, axis=1) > WORLD_RADIUS) & (p[:, 2] > FLOOR_Z + 0.05))
             )
             if bad.any():
                 oid = self.h.object_ids[int(np.argmax(bad))]
