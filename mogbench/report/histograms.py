@@ -57,6 +57,16 @@ def _counts(value: object, path: Path) -> tuple[int, ...]:
     return tuple(value)
 
 
+def _shown(path: Path) -> str:
+    """The path as a report shows it: relative to the repository when inside it."""
+    from mogbench.paths import REPO_ROOT
+
+    try:
+        return str(path.resolve().relative_to(REPO_ROOT.resolve()))
+    except ValueError:
+        return str(path)
+
+
 def read_histogram(directory: str | Path) -> Histogram:
     """The class histogram of a model directory or a dataset directory."""
     d = Path(directory)
@@ -66,13 +76,13 @@ def read_histogram(directory: str | Path) -> Histogram:
         if "histogram" not in ds:
             raise DatasetError(f"{d / 'model.json'}: no training.dataset.histogram (model trained by an older mogbench?)")
         label = POLICY_LABEL.get(ds.get("policy")) or MODEL_LABEL.get(d.name, d.name)
-        return Histogram(label, _counts(ds["histogram"], d / "model.json"), str(d / "model.json"))
+        return Histogram(label, _counts(ds["histogram"], d / "model.json"), _shown(d / "model.json"))
     for name, key in (("histogram.json", None), ("dataset.json", "histogram")):
         f = d / name
         if f.is_file():
             doc = _read(f)
             value = doc if key is None else doc.get(key)
-            return Histogram(POLICY_LABEL.get(doc.get("policy"), d.name), _counts(value, f), str(f))
+            return Histogram(POLICY_LABEL.get(doc.get("policy"), d.name), _counts(value, f), _shown(f))
     raise DatasetError(f"{d}: neither a model directory (model.json) nor a dataset directory "
                        "(histogram.json or dataset.json)")
 
