@@ -98,3 +98,16 @@ def test_observed_state_is_what_the_backend_showed():
     v = np.array(rec.attempts[0].observed[0]["vertices"])
     true = toy_scene().objects[0].vertices
     assert not np.allclose(v, true, atol=1e-4)  # perturbed by sigma_x, not the true state
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_garbage_collection_is_left_as_it_was(enabled):
+    # Collection is paused while each attempt's record is built, never beyond.
+    import gc
+
+    (gc.enable if enabled else gc.disable)()
+    try:
+        _run(NearestPlanner())
+        assert gc.isenabled() is enabled
+    finally:
+        gc.enable()

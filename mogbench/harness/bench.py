@@ -73,7 +73,7 @@ def run_bench(args: argparse.Namespace) -> dict:
     from mogbench.harness.declutter import Limits, declutter
     from mogbench.harness.results import encode_episode
     from mogbench.harness.seeding import episode_rngs
-    from mogbench.io import write_text_atomic
+    from mogbench.io import write_bytes_atomic
     from mogbench.methods.registry import get_method
     from mogbench.paths import benchmark_scene_path
     from mogbench.scene.format import load_scene
@@ -97,7 +97,7 @@ def run_bench(args: argparse.Namespace) -> dict:
             again = declutter(_Replay(backend.log), _Replay(planner.log), scene, limits,  # type: ignore[arg-type]
                               rngs.world, rngs.planner)
             t1 = time.perf_counter()
-            write_text_atomic(Path(d) / "episode.json", encode_episode({"record": again.to_json()}))
+            write_bytes_atomic(Path(d) / "episode.json", encode_episode({"record": again.to_json()}))
             t2 = time.perf_counter()
             loop_s += t1 - t0
             encode_s += t2 - t1

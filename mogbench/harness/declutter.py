@@ -23,10 +23,12 @@ if some were lost, and percent cleared says how many made it to the box.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import gc
 import inspect
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from typing import Protocol
 
@@ -142,22 +144,23 @@ def declutter(
             failures_in_row = 0 if outcome.in_box else failures_in_row + 1
             on_table = backend.objects_on_table()
         robot_end = backend.robot_time_s()
-        record = AttemptRecord(
-            index=len(attempts),
-            observed=obs.state.to_json(),
-            plan=_plan_json(plan),
-            grasp=None if grasp is None else _grasp_json(grasp),
-            planning_time_s=dt,
-            outcome=None if outcome is None else outcome.to_json(),
-            execution_time_s=0.0 if outcome is None else float(outcome.execution_time_s),
-            robot_time_start_s=float(robot_now),
-            robot_time_end_s=float(robot_end),
-            episode_time_start_s=float(episode_start),
-            episode_time_end_s=float(robot_end + planning_total),
-            perception_time_s=float(obs.perception_time_s),
-            objects_on_table_after=int(on_table),
-            cleared_after=len(in_box),
-        )
+        with _gc_paused():
+            record = AttemptRecord(
+                index=len(attempts),
+                observed=obs.state.to_json(),
+                plan=_plan_json(plan),
+                grasp=None if grasp is None else _grasp_json(grasp),
+                planning_time_s=dt,
+                outcome=None if outcome is None else outcome.to_json(),
+                execution_time_s=0.0 if outcome is None else float(outcome.execution_time_s),
+                robot_time_start_s=float(robot_now),
+                robot_time_end_s=float(robot_end),
+                episode_time_start_s=float(episode_start),
+                episode_time_end_s=float(robot_end + planning_total),
+                perception_time_s=float(obs.perception_time_s),
+                objects_on_table_after=int(on_table),
+                cleared_after=len(in_box),
+            )
         attempts.append(record)
         if recorder is not None:
             recorder.on_attempt(record, obs, backend)
@@ -174,6 +177,21 @@ def declutter(
         objects_on_table_end=int(on_table),
         limits=asdict(limits),
     )
+
+
+@contextlib.contextmanager
+def _gc_paused() -> Iterator[None]:
+    """An attempt's record is tens of thousands of small lists (every
+    candidate of every group tried); while they are built, the cyclic garbage
+    collector would rescan the growing episode record over and over (2/3 of
+    the harness's time for Frictionless MOG). The record holds no cycles."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def _plan_json(plan: PlanLike) -> dict:

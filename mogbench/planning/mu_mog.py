@@ -47,7 +47,7 @@ class GroupPlan:
             "best": self.best,
             "candidates": np.round(self.cands, 6).tolist(),
             "gamma": np.round(self.gamma, 4).tolist(),
-            "score": [None if np.isnan(v) else round(float(v), 6) for v in self.score],
+            "score": [None if v != v else v for v in np.round(self.score, 6).tolist()],  # NaN -> null
         }
 
 
