@@ -168,6 +168,9 @@ def perturbed_conds_proba(
 
 _SUPPORT_ANGLES = 512
 """Directions at which each object's support function is tabulated."""
+_SUPPORT_PHI = np.arange(_SUPPORT_ANGLES) * (2 * np.pi / _SUPPORT_ANGLES)
+_SUPPORT_DIRS = np.stack([np.cos(_SUPPORT_PHI), np.sin(_SUPPORT_PHI)])
+"""(2, M) unit vectors of those directions."""
 
 
 def screen_samples(
@@ -188,12 +191,10 @@ def screen_samples(
     object's circumradius), so widening each looked-up extent by r_i * pi/512
     (plus float32 rounding) keeps the screen conservative."""
     m, eps = _SUPPORT_ANGLES, 1e-5
-    polys = [state.by_id(i).vertices for i in group]
-    centres = np.array([p.mean(axis=0) for p in polys])  # any interior point works
-    phi = np.arange(m) * (2 * np.pi / m)
-    dirs = np.stack([np.cos(phi), np.sin(phi)])  # (2, M)
-    table = np.stack([((p - c) @ dirs).max(axis=0) for p, c in zip(polys, centres)])  # (n_o, M)
-    radius = np.array([np.linalg.norm(p - c, axis=1).max() for p, c in zip(polys, centres)])
+    objs = [state.by_id(i) for i in group]
+    centres = np.array([o.centroid for o in objs])
+    table = np.stack([((o.vertices - o.centroid) @ _SUPPORT_DIRS).max(axis=0) for o in objs])  # (n_o, M)
+    radius = np.array([o.circumradius for o in objs])
     table = (table + (radius * np.pi / m + eps)[:, None]).astype(np.float32).ravel()
     th = cands[:, 2, None] + pert.d_th[None]  # (K, S), float64
     j = np.rint(th * (m / (2 * np.pi))).astype(np.int64) % m
