@@ -140,3 +140,43 @@ def test_perception_experiment_runs_one_scene(tmp_path):
     assert p.returncode == 0, p.stderr
     doc = json.loads((tmp_path / "perc" / "episodes" / "seed_000.json").read_text())
     assert doc["spec"]["perception"] is True and doc["metrics"]["pick_attempts"] == 1
+
+
+def test_models_key_replaces_a_methods_learned_model():
+    from mogbench.methods.registry import get_method
+
+    exp = build_experiment({"methods": ["sog", "mognet"], "models": {"mognet": "randnet"}}, {"seeds": 1})
+    assert exp.models == {"mognet": "randnet"}
+    spec = exp.episode_specs("mognet")[0]
+    assert spec.model == "randnet" and spec.identity()["model"] == "randnet"
+    assert "model" not in exp.episode_specs("sog")[0].identity()  # untouched methods keep their identity
+    planner = get_method("mognet").make_planner(None, None, spec.model)
+    assert planner.scorer.name == "randnet"
+    assert get_method("mognet").make_planner().scorer.name == "mognet"  # the factory's own is left alone
+    # the command line's METHOD=MODEL overrides the file
+    exp = build_experiment({"methods": ["mognet"], "models": {"mognet": "randnet"}}, {"models": ["mognet=mognet"]})
+    assert exp.models == {"mognet": "mognet"}
+
+
+@pytest.mark.parametrize("file, cli, message", [
+    ({"methods": ["sog"], "models": {"mognet": "randnet"}}, {}, r"models\.mognet: method 'mognet' is not in this run"),
+    ({"methods": ["mognet"], "models": {"mognet": 3}}, {}, r"models\.mognet: expected a model name"),
+    ({"methods": ["mognet"], "models": "randnet"}, {}, "models must be a table"),
+    ({"methods": ["mognet"]}, {"models": ["mognet"]}, r"--model 'mognet': expected METHOD=MODEL"),
+])
+def test_bad_models(file, cli, message):
+    with pytest.raises(ConfigError, match=message):
+        build_experiment(file, cli)
+
+
+def test_models_refused_for_a_method_without_a_learned_model_or_missing(tmp_path):
+    from mogbench.errors import ModelError
+    from mogbench.methods.registry import get_method
+
+    with pytest.raises(ConfigError, match=r"models\.sog: method 'sog' does not score with a learned model"):
+        get_method("sog").make_planner(None, None, "randnet")
+    with pytest.raises(ModelError, match="not found"):
+        get_method("mognet").make_planner(None, None, str(tmp_path / "nowhere"))
+    out = tmp_path / "out"
+    p = _mogbench("run", "--method", "mognet", "--seeds", 1, "--model", f"mognet={tmp_path / 'nowhere'}", "--out", out)
+    assert p.returncode != 0 and "nowhere" in p.stderr and not out.exists()

@@ -110,7 +110,22 @@ def test_collect_train_plan_end_to_end(toy, tmp_path, capsys):
 
     assert main(["train", "--data", str(data), "-o", str(model_dir), "--seed", "1"]) == 0
     rep = json.loads((model_dir / "report.json").read_text())
-    assert rep["held_out"]["n"] == 3 and rep["dataset"]["sha256"] == doc["sha256"]
+    assert rep["held_out"]["n"] == 3 and rep["dataset"]["sha256"] == doc["sha256"] and rep["train"]["n"] == 11
+    # --train-size: the nested subset that `curves` trains at that size, same held-out part
+    small = tmp_path / "models" / "toy5"
+    assert main(["train", "--data", str(data), "-o", str(small), "--seed", "1", "--train-size", "5"]) == 0
+    rep5 = json.loads((small / "report.json").read_text())
+    assert rep5["train"]["n"] == 5 and rep5["held_out"]["n"] == 3 and "--train-size 5" in rep5["command"]
+    from mogbench.learning.training import nested_subset
+
+    tr = np.arange(3, 14)
+    assert set(nested_subset(tr, 5, 1)) <= set(nested_subset(tr, 8, 1)) <= set(tr)
+    capsys.readouterr()
+    for size, message in (("12", "--train-size 12 exceeds the 11 training samples"),
+                          ("1", "--train-size must be an integer of at least 2")):
+        assert main(["train", "--data", str(data), "-o", str(small), "--train-size", size]) == 2
+        assert message in capsys.readouterr().err
+    assert json.loads((small / "report.json").read_text()) == rep5  # a refused run leaves the model as it was
     scorer = load_mognet(str(model_dir))
     assert isinstance(scorer, MogNetScorer)
     x, y, n_o = dataset_features(cols, scorer.model.spec)

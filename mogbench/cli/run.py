@@ -17,6 +17,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "100-119); --seeds then picks scenes of the split")
     p.add_argument("--conditions", help="reading of the necessary conditions: parallel-jaw (default) or paper "
                    "(Sec. V-B's point-contact pairs; docs/planning.md)")
+    p.add_argument("--model", dest="models", action="append", metavar="METHOD=MODEL",
+                   help="the learned model a method's scorer loads instead of its own, a shipped name or a "
+                   "directory (e.g. mognet=mognet-paper; repeatable; [models] in a TOML file)")
     p.add_argument("--config", metavar="TOML", help="experiment file (e.g. experiments/table2.toml); "
                    "command-line options override it")
     p.add_argument("--object-set", choices=("frictional", "low-friction"),
@@ -71,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         "time_limit_s": args.time_limit_s, "max_attempts": args.max_attempts,
         "max_consecutive_failures": args.max_consecutive_failures, "perception": args.perception,
         "workers": args.workers, "executor": args.executor, "ray_address": args.ray_address, "out": args.out,
-        "split": args.split, "conditions": args.conditions,
+        "split": args.split, "conditions": args.conditions, "models": args.models,
         "protocol": args.protocol, "target": args.target, "rounds": args.rounds,
     }
     exp = build_experiment(file, cli)

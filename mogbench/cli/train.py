@@ -15,14 +15,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--test-fraction", type=float, default=0.2, help="held-out fraction (default 0.2)")
     p.add_argument("--combined-with", action="append", default=[], metavar="DIR",
                    help="another dataset whose held-out part joins the combined test set (repeatable)")
+    p.add_argument("--train-size", type=int, default=None, metavar="N",
+                   help="train on N samples of the training part: the nested subset that `curves` uses at size N "
+                   "(learning curves of the planner's PPH; default all)")
     p.add_argument("--frame", default="grasp", choices=("grasp", "world"), help="feature frame (docs/learning.md)")
     p.add_argument("--unit-m", type=float, default=1.0, help="length unit of the vertex features in metres (default 1)")
 
 
 def command_line(args: argparse.Namespace) -> str:
     extra = "".join(f" --combined-with {d}" for d in args.combined_with)
+    size = "" if args.train_size is None else f" --train-size {args.train_size}"
     return (f"python -m mogbench train --data {args.data} -o {args.out} --seed {args.seed} "
-            f"--test-fraction {args.test_fraction:g} --frame {args.frame} --unit-m {args.unit_m:g}{extra}")
+            f"--test-fraction {args.test_fraction:g}{size} --frame {args.frame} --unit-m {args.unit_m:g}{extra}")
 
 
 def _line(name: str, acc: dict) -> str:
@@ -41,8 +45,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--test-fraction must be in (0, 1), got {args.test_fraction}")
     rep = train_from_dataset(Path(args.data), Path(args.out), seed=args.seed, test_fraction=args.test_fraction,
                              spec=FeatureSpec(frame=args.frame, unit_m=args.unit_m),
-                             combined_with=tuple(Path(d) for d in args.combined_with), command=command_line(args))
-    print(f"wrote {args.out}: trained on {rep['dataset']['n_samples'] - rep['held_out']['n']} samples "
+                             combined_with=tuple(Path(d) for d in args.combined_with), command=command_line(args),
+                             train_size=args.train_size)
+    print(f"wrote {args.out}: trained on {rep['train']['n']} samples "
           f"in {rep['train_seconds']:.1f} s")
     print(_line("train", rep["train"]))
     print(_line("held-out", rep["held_out"]))

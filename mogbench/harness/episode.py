@@ -39,6 +39,8 @@ class EpisodeSpec:
     limits: Limits = Limits()
     conditions: str = "parallel-jaw"
     """Reading of the planner's necessary conditions (``PlannerConfig.conditions``)."""
+    model: str | None = None
+    """The learned model the method's scorer loads instead of its own (``[models]``), a name or directory."""
     progress: bool = False
     """Write a line per attempt (not part of the episode's identity): on stderr, or appended to ``attempt_log``."""
     attempt_log: str | None = None
@@ -75,6 +77,7 @@ class EpisodeSpec:
             "limits": asdict(self.limits),
             # Only when not the default, so results written before the option existed still resume.
             **({"conditions": self.conditions} if self.conditions != "parallel-jaw" else {}),
+            **({"model": self.model} if self.model is not None else {}),
             **({} if self.task.protocol == DECLUTTER else {"task": self.task.to_json()}),
         }
 
@@ -108,7 +111,7 @@ def run_episode(spec: EpisodeSpec) -> dict:
 
     t0 = time.perf_counter()
     scene = parse_scene(dict(spec.scene), spec.scene_source)
-    planner = get_method(spec.method).make_planner(spec.uncertainty, spec.conditions)
+    planner = get_method(spec.method).make_planner(spec.uncertainty, spec.conditions, spec.model)
     rngs = episode_rngs(spec.method, spec.seed, spec.task.rng_key())
     backend = make_backend(spec.backend, spec.object_set, spec.uncertainty, spec.perception, spec.backend_options,
                            record=spec.record_path is not None)

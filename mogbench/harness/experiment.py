@@ -27,6 +27,8 @@ TOML keys (all optional)::
     rounds = 5                           # opo: rounds per scene and target
     [object_sets]                        # per method, default: the paper's (Sec. VII-B)
     sog = "frictional"
+    [models]                             # per method: the learned model its scorer loads instead of
+    mognet = "mognet-paper"              # its own (a shipped name or a model directory)
     [uncertainty]
     sigma_x = 0.002                      # [m]
     sigma_u_xy = 0.002                   # [m]
@@ -53,7 +55,7 @@ from mogbench.methods.base import OBJECT_SETS
 TOP_KEYS = {"methods", "seeds", "scenes", "object_set", "object_sets", "backend", "backend_options", "perception",
             "time_limit_s", "max_attempts", "max_consecutive_failures", "max_consecutive_no_grasp", "workers",
             "executor", "ray_address", "out", "uncertainty", "name", "description", "split", "conditions",
-            "protocol", "target", "rounds"}
+            "protocol", "target", "rounds", "models"}
 UNCERTAINTY_KEYS = {"sigma_x", "sigma_u_xy", "sigma_u_theta_deg"}
 
 
@@ -70,6 +72,8 @@ class Experiment:
     scenes: tuple[SceneRef, ...]
     object_set: str | None = None
     object_sets: Mapping[str, str] = field(default_factory=dict)
+    models: Mapping[str, str] = field(default_factory=dict)
+    """Per method, the learned model (name or directory) that replaces its own."""
     backend: str = "mujoco"
     backend_options: Mapping = field(default_factory=dict)
     uncertainty: Uncertainty = Uncertainty()
@@ -100,9 +104,32 @@ class Experiment:
                     scene_source=str(ref.path), object_set=self.object_set_of(method), backend=self.backend,
                     backend_options=dict(self.backend_options), uncertainty=self.uncertainty,
                     perception=self.perception, limits=self.limits, conditions=self.conditions,
-                    progress=progress, task=task,
+                    model=self.models.get(method), progress=progress, task=task,
                 ))
         return specs
+
+
+def parse_models(file_value: object, cli_value: object, methods: tuple[str, ...]) -> dict[str, str]:
+    """``[models]`` of the file, then ``--model METHOD=MODEL`` options: method
+    -> model name or directory. Each method must be in the run and have a
+    learned scorer, and each model must load (checked when the run starts)."""
+    models: dict[str, str] = {}
+    if file_value is not None:
+        if not isinstance(file_value, Mapping):
+            raise ConfigError(f"models must be a table of method = model, got {file_value!r}")
+        for k, v in file_value.items():
+            if not isinstance(v, str) or not v.strip():
+                raise ConfigError(f"models.{k}: expected a model name or directory, got {v!r}")
+            models[str(k)] = v
+    for item in cli_value or ():
+        method, sep, model = str(item).partition("=")
+        if not sep or not method.strip() or not model.strip():
+            raise ConfigError(f"--model {item!r}: expected METHOD=MODEL, e.g. mognet=mognet-paper")
+        models[method.strip()] = model.strip()
+    for method in models:
+        if method not in methods:
+            raise ConfigError(f"models.{method}: method {method!r} is not in this run ({', '.join(methods)})")
+    return models
 
 
 def parse_seeds(value: object) -> tuple[int, ...]:
@@ -286,6 +313,8 @@ def _build_experiment(file: Mapping | None, cli: Mapping) -> Experiment:
         if s is not None and s not in OBJECT_SETS:
             raise ConfigError(f"{where}: unknown object set {s!r}; choose {' or '.join(OBJECT_SETS)}")
 
+    models = parse_models(file.get("models"), cli.get("models"), methods)
+
     unc_file = dict(file.get("uncertainty") or {})
     sx = cli.get("sigma_x", None)
     sxy = cli.get("sigma_u_xy", None)
@@ -324,7 +353,7 @@ def _build_experiment(file: Mapping | None, cli: Mapping) -> Experiment:
         check_protocol(protocol, {m: get_method(m) for m in methods},
                        {ref.name: len(load_scene(ref.path).objects) for ref in scenes})
     return Experiment(
-        methods=methods, scenes=scenes, object_set=object_set, object_sets=object_sets,  # type: ignore[arg-type]
+        methods=methods, scenes=scenes, object_set=object_set, object_sets=object_sets, models=models,  # type: ignore[arg-type]
         backend=backend, backend_options=backend_options, uncertainty=uncertainty, perception=perception,
         limits=limits, workers=workers, executor=executor, ray_address=pick("ray_address"),  # type: ignore[arg-type]
         out=pick("out"), conditions=conditions, split=split, protocol=protocol,  # type: ignore[arg-type]

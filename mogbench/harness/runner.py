@@ -58,8 +58,8 @@ def run_experiment(exp: Experiment, out: Path, progress: bool = True, log: Log =
 
     kind = resolve_executor(exp.executor, exp.workers)
     methods = {ref: get_method(ref) for ref in exp.methods}
-    for m in methods.values():  # a missing model stops the run before any episode, with its how-to
-        m.make_planner(exp.uncertainty, exp.conditions)
+    for ref, m in methods.items():  # a missing model stops the run before any episode, with its how-to
+        m.make_planner(exp.uncertainty, exp.conditions, exp.models.get(ref))
     _check_backend_files(exp)
     existed = out.exists()
     try:

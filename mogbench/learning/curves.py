@@ -21,7 +21,7 @@ import numpy as np
 from mogbench.learning.calibration import calibration_report, count_distribution
 from mogbench.learning.extended import GROUPS, ExtendedSpec, dataset_extended
 from mogbench.learning.plus_model import N_CLASSES, fit_plus, log_loss
-from mogbench.learning.training import split_indices
+from mogbench.learning.training import nested_subset, split_indices
 
 CURVE_FAMILIES = ("paper", "mlp", "gbt")
 
@@ -83,21 +83,20 @@ def run_curves(data_dir: Path, sizes: list[int], families: list[str], seed: int 
     if unknown:
         raise ConfigError(f"unknown family {unknown[0]!r}; choose from {', '.join(CURVE_FAMILIES)}")
     tr_all, te = split_indices(len(cols["label"]), test_fraction, seed)
-    perm = tr_all[np.random.default_rng(np.random.SeedSequence([seed, 0xC0FE])).permutation(len(tr_all))]
-    sizes = sorted({min(int(n), len(perm)) for n in sizes})
+    sizes = sorted({min(int(n), len(tr_all)) for n in sizes})
     if not sizes or sizes[0] < 10:
         raise ConfigError(f"sizes must be at least 10 training samples, got {sizes}")
     report: dict = {"data": str(data_dir), "data_sha256": doc.get("sha256"), "n_samples": int(len(cols["label"])),
                     "n_held_out": int(len(te)), "seed": seed, "sizes": sizes, "rows": [], "ablations": []}
     y, n_o = cols["label"].astype(int), np.diff(cols["group_offset"]).astype(int)
-    report["baseline"] = majority_baseline(y, n_o, perm, te)
+    report["baseline"] = majority_baseline(y, n_o, tr_all, te)
     report["has_context"] = float(np.mean(cols.get("has_context", np.zeros(len(y), bool))))
     for fam in families:
         spec, (x, y, n_o) = features_for(cols, fam, groups)
         for n in sizes:
-            report["rows"].append(fit_and_score(fam, x, y, n_o, np.sort(perm[:n]), te, spec, seed))
+            report["rows"].append(fit_and_score(fam, x, y, n_o, nested_subset(tr_all, n, seed), te, spec, seed))
         if ablate and fam != "paper":
-            full = np.sort(perm[: sizes[-1]])
+            full = nested_subset(tr_all, sizes[-1], seed)
             for g in spec.groups:
                 kept = tuple(h for h in spec.groups if h != g)
                 sub = ExtendedSpec(kept)

@@ -15,7 +15,9 @@ from mogbench.paths import MODELS_DIR
 from mogbench.state import State
 
 # Shipped model name -> the collection policy that produced its dataset.
-SHIPPED = {"mognet": "filtered", "randnet": "random", "mognet-plus": "filtered"}
+SHIPPED = {"mognet": "filtered", "randnet": "random", "mognet-plus": "filtered", "mognet-paper": "filtered"}
+# Shipped model name -> the reading of the necessary conditions that filtered its data, where not the default.
+CONDITIONS = {"mognet-paper": "paper"}
 
 
 class MogNetScorer:
@@ -36,7 +38,8 @@ class MogNetScorer:
 
 def how_to_produce(name: str) -> str:
     policy = SHIPPED.get(name, "filtered")
-    return (f"python -m mogbench collect --policy {policy} --samples 1545 -o data/{name} && "
+    reading = f" --conditions {CONDITIONS[name]}" if name in CONDITIONS else ""
+    return (f"python -m mogbench collect --policy {policy}{reading} --samples 1545 -o data/{name} && "
             f"python -m mogbench train --data data/{name} -o mogbench/models/{name}")
 
 

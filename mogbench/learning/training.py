@@ -31,6 +31,14 @@ def split_indices(n: int, test_fraction: float, seed: int) -> tuple[np.ndarray, 
     return np.sort(perm[n_test:]), np.sort(perm[:n_test])
 
 
+def nested_subset(train: np.ndarray, n: int, seed: int) -> np.ndarray:
+    """The first ``n`` of one seeded permutation of the training indices,
+    sorted: subsets of growing ``n`` are nested, so a larger training set
+    only adds samples (learning curves, ``train --train-size``)."""
+    perm = train[np.random.default_rng(np.random.SeedSequence([seed, 0xC0FE])).permutation(len(train))]
+    return np.sort(perm[: min(int(n), len(perm))])
+
+
 def fit_mognet(
     x: np.ndarray,
     y: np.ndarray,
@@ -120,17 +128,30 @@ def train_from_dataset(
     combined_with: tuple[Path, ...] = (),
     hidden_layer_sizes: tuple[int, ...] = HIDDEN_LAYER_SIZES,
     command: str = "",
+    train_size: int | None = None,
 ) -> dict:
-    """Train on the seeded 80% of ``data_dir``, save the model to ``out_dir``,
-    and report accuracy on the held-out 20% and, when other datasets are
-    given, on the combined test set (this held-out 20% plus theirs, split
-    with the same seed). Returns the report (also saved as report.json)."""
+    """Train on the seeded 80% of ``data_dir`` (or its nested subset of
+    ``train_size`` samples, as ``curves`` draws them), save the model to
+    ``out_dir``, and report accuracy on the held-out 20% and, when other
+    datasets are given, on the combined test set (this held-out 20% plus
+    theirs, split with the same seed). Returns the report (also saved as
+    report.json)."""
     from mogbench.learning.dataset import DATASET_JSON, histogram
     from mogbench.learning.modelfile import load_model, save_model
 
     spec = spec or FeatureSpec()
     data_dir, out_dir = Path(data_dir), Path(out_dir)
     cols, (x, y, n_o), tr, te, sha = _held_out(data_dir, seed, test_fraction, spec)
+    if train_size is not None:
+        if isinstance(train_size, bool) or not isinstance(train_size, int) or train_size < 2:
+            from mogbench.errors import ConfigError
+
+            raise ConfigError(f"--train-size must be an integer of at least 2, got {train_size!r}")
+        if train_size > len(tr):
+            from mogbench.errors import DatasetError
+
+            raise DatasetError(f"{data_dir}: --train-size {train_size} exceeds the {len(tr)} training samples")
+        tr = nested_subset(tr, train_size, seed)
     if len(tr) < 2:
         from mogbench.errors import DatasetError
 

@@ -62,11 +62,35 @@ class MethodSpec:
     """The object counts its planner can aim at (the MOGB protocols opo and
     apt, ``harness.protocols``); empty: it only maximises the count."""
 
-    def make_planner(self, uncertainty: Uncertainty | None = None, conditions: str | None = None) -> Planner:
+    def make_planner(self, uncertainty: Uncertainty | None = None, conditions: str | None = None,
+                     model: str | None = None) -> Planner:
         """The method's planner; ``conditions`` (a ``PlannerConfig.conditions``
-        reading) replaces the reading of its necessary conditions."""
+        reading) replaces the reading of its necessary conditions, ``model``
+        (a model name or directory) the learned model its scorer loads."""
         planner = self.factory(Uncertainty() if uncertainty is None else uncertainty)
+        if model is not None:
+            planner = with_model(planner, model, self.name)
         return planner if conditions is None else with_conditions(planner, conditions, self.name)
+
+
+def with_model(planner: Planner, model: str, method: str = "method") -> Planner:
+    """A copy of ``planner`` whose learned scorer is the model ``model``
+    (``learning.scorer.load_mognet``: a shipped name such as ``mognet-paper``
+    or a model directory), e.g. MOG-Net trained on data filtered by the
+    paper's reading. Only a planner that scores with a learned model has one
+    to replace."""
+    import copy
+
+    from mogbench.errors import ConfigError
+    from mogbench.learning.scorer import load_mognet
+
+    scorer = getattr(planner, "scorer", None)
+    if scorer is None or not hasattr(scorer, "model"):
+        raise ConfigError(f"models.{method}: method {method!r} does not score with a learned model, so it has none to "
+                          f"replace with {model!r}")
+    new = copy.copy(planner)
+    object.__setattr__(new, "scorer", load_mognet(model))  # frozen planners too
+    return new
 
 
 def with_conditions(planner: Planner, conditions: str, method: str = "method") -> Planner:
