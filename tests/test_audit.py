@@ -12,7 +12,7 @@ import pytest
 
 from mogbench.errors import ConfigError
 from mogbench.geometry.jaws import band_area_fractions, to_grasp_frame
-from mogbench.planning.audit import plan_tasks, readings_at, run_audit, summarise
+from mogbench.planning.audit import arrangement, plan_tasks, readings_at, run_audit, summarise
 from mogbench.state import ObjectState, State
 
 SQ = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float) * 0.01  # 20 mm square
@@ -42,6 +42,21 @@ def test_readings_at_two_squares():
         assert r[reading]["margin"] == pytest.approx(0.001)
     far = readings_at(state, (0, 1), np.array([0.0, 0.05, 0.0]), 0.5)
     assert far["in_s"] == [False, False] and not far["paper"]["admitted"]
+
+
+def test_arrangement_tells_series_side_by_side_and_corner():
+    grasp = np.array([0.0, 0.0, 0.0])  # closing axis along x, pad band |y| <= 11 mm
+    series = State((ObjectState(0, SQ + [-0.0105, 0]), ObjectState(1, SQ + [0.0105, 0])))
+    assert arrangement(series, (0, 1), grasp, 0.5, "parallel-jaw") == {"u_overlap": 0.0, "short": []}
+    # side by side across the band, shifted 5 mm along the axis: in-band extents [-10, 10] and [-5, 15] mm
+    side = State((ObjectState(0, SQ + [0.0, -0.008]), ObjectState(1, SQ + [0.005, 0.008])))
+    a = arrangement(side, (0, 1), grasp, 0.5, "parallel-jaw")
+    assert a["u_overlap"] == pytest.approx(15 / 20) and a["short"] == []
+    # a diamond reaching into the band with its corner only: its in-band extent is below its 20 mm width
+    diamond = np.array([[0, -1], [1, 0], [0, 1], [-1, 0]], dtype=float) * 0.0141
+    corner = State((ObjectState(0, SQ + [-0.0105, 0]), ObjectState(1, diamond + [0.02, 0.02])))
+    a = arrangement(corner, (0, 1), grasp, 0.5, "parallel-jaw")
+    assert a["short"] == [1] and a["u_overlap"] == 0.0
 
 
 def _row(sample, group, delivered, adm_pj, adm_paper, band=0.5, margin=0.001, multi_adm=None):

@@ -79,6 +79,66 @@ def readings_at(state, group: tuple[int, ...], grasp: np.ndarray, mu: float) -> 
     return out
 
 
+def arrangement(state, group: tuple[int, ...], grasp: np.ndarray, mu: float, conditions: str) -> dict:
+    """How ``group`` lies between the jaws at ``grasp``, the facts that tell
+    why a diameter condition rejected a set that held: ``u_overlap``, the
+    largest overlap of two objects' in-band extents along the closing axis
+    as a fraction of the shorter one (0: a row in series, as h_0 >= sum
+    d*_f assumes; > 0: partly side by side across the pad band), and
+    ``short``, the objects whose in-band extent is below their own d*_f
+    (only a corner reaches into the band)."""
+    from mogbench.geometry.jaws import band_extents, to_grasp_frame
+    from mogbench.geometry.diameter import min_final_diameter_memo
+    from mogbench.planning.necessary_conds import group_vertices
+
+    cfg = PlannerConfig(mu=mu)
+    v = group_vertices(state, group).transpose(1, 0, 2)
+    u, w = to_grasp_frame(v, grasp[0], grasp[1], grasp[2])
+    lo, hi = band_extents(u, w, cfg.gripper.pad_width / 2)
+    best = 0.0
+    for a in range(len(group)):
+        for b in range(a + 1, len(group)):
+            shorter = min(hi[a] - lo[a], hi[b] - lo[b])
+            if shorter > 0:
+                best = max(best, max(0.0, min(hi[a], hi[b]) - max(lo[a], lo[b])) / shorter)
+    d_star = [min_final_diameter_memo(state.by_id(i).vertices, mu, cfg.n_contact_samples, conditions) for i in group]
+    short = [int(i) for i, l, h, d in zip(group, lo, hi, d_star) if h - l < d]
+    return {"u_overlap": round(float(best), 3), "short": short}
+
+
+def explain_false_rejections(report: dict, backend_name: str = "mujoco") -> None:
+    """Adds its arrangement (``arrangement``, at the true state before the
+    grasp, rebuilt by the sample's own reset) to every false rejection of
+    ``report``, and a count per cause to each reading: ``infinite d*_f``
+    (an object of the set has no stable pair, paper reading), ``side by
+    side`` (u_overlap >= 0.1), ``corner in band`` (else an object's in-band
+    extent below its d*_f), ``staggered`` (else 0 < u_overlap < 0.1),
+    ``other``."""
+    from mogbench.backends.base import Uncertainty
+    from mogbench.harness.backends import make_backend
+    from mogbench.scene.generate import generate_scene
+
+    backend = make_backend(backend_name, report["object_set"], Uncertainty(), perception=False)
+    truths: dict[tuple[int, int], object] = {}
+    try:
+        for reading, r in report["readings"].items():
+            causes = {"infinite d*_f": 0, "side by side": 0, "corner in band": 0, "staggered": 0, "other": 0}
+            for f in r["false_rejection_list"]:
+                key = (f["scene_seed"], f["sample"])
+                if key not in truths:
+                    ss_world, _ = np.random.SeedSequence([f["scene_seed"], AUDIT_CODE, f["sample"]]).spawn(2)
+                    backend.reset(generate_scene(f["scene_seed"]), np.random.default_rng(ss_world))
+                    truths[key] = backend.true_state()
+                a = arrangement(truths[key], tuple(f["delivered"]), np.array(f["executed"]), report["mu"], reading)
+                cause = ("infinite d*_f" if f["h_star_mm"] is None else "side by side" if a["u_overlap"] >= 0.1
+                         else "corner in band" if a["short"] else "staggered" if a["u_overlap"] > 0 else "other")
+                f.update(a, cause=cause)
+                causes[cause] += 1
+            r["false_rejection_causes"] = causes
+    finally:
+        backend.close()
+
+
 def run_scene(task: AuditTask) -> dict:
     """The samples of one scene: {"key", "samples": [...], "seconds"}."""
     from mogbench.grasp import Grasp
@@ -191,6 +251,7 @@ def run_audit(n_samples: int, out: Path, workers: int = 1, executor: str = "auto
                    "grasps_per_scene": GRASPS_PER_SCENE, "backend": backend,
                    "samples_run_now": n_run, "wall_s_now": round(wall, 1),
                    "samples_per_s_now": round(n_run / wall, 3) if n_run and wall > 0 else None})
+    explain_false_rejections(report, backend)
     write_json_atomic(out / "audit.json", report)
     return report
 
@@ -267,8 +328,12 @@ def audit_markdown(rep: dict) -> str:
             lines.append(f"| {b['bin'][0]:g} to {b['bin'][1]:g} | {b['n']} | {b['mean_delivered']} | "
                          f"{b['delivered_ge2']} |")
         if r["false_rejection_list"]:
-            lines += ["", f"False rejections ({reading}):", ""]
+            causes = r.get("false_rejection_causes") or {}
+            lines += ["", f"False rejections ({reading}), by cause: "
+                      + ", ".join(f"{k} {v}" for k, v in causes.items()) + ":", ""]
             lines += [f"- sample {f['sample']} (scene seed {f['scene_seed']}), executed grasp {f['executed']}: "
                       f"delivered {f['delivered']}, rejected by {f['reason']} (h_0 {f['h0_mm']} mm, "
-                      f"h*_f {f['h_star_mm']} mm)" for f in r["false_rejection_list"][:50]]
+                      f"h*_f {'inf' if f['h_star_mm'] is None else f['h_star_mm']} mm)"
+                      + (f"; {f['cause']}, u-overlap {f['u_overlap']:.2f}" if "cause" in f else "")
+                      for f in r["false_rejection_list"][:50]]
     return "\n".join(lines)
