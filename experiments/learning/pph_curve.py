@@ -1,0 +1,82 @@
+"""The planner's PPH against MOG-Net's training-set size (issue 13, the
+learning curve's second axis; docs/learning.md, sec. 9).
+
+For each size N this trains the paper's model (five MLPs on the 65-d input)
+on the nested subset of N training samples that ``curves`` uses at size N
+(``train --train-size N``; same held-out part), then runs MOG-Net with that
+model on the benchmark scenes (``run --method mognet --model mognet=DIR``),
+and writes one JSON and one Markdown table. Run from the repository root:
+
+    python experiments/learning/pph_curve.py --data data/mognet5k --sizes 300,1000,4000 --workers 2 \\
+        -o experiments/results/pph_curve
+
+Models and runs go under ``--work`` (default ``runs/pph_curve``); re-running
+skips the sizes whose model and run are finished (the run itself resumes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+
+def mogbench(*args: object) -> None:
+    cmd = [sys.executable, "-m", "mogbench", *map(str, args)]
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--data", required=True, help="dataset directory (from `mogbench collect`)")
+    p.add_argument("--sizes", required=True, help="training-set sizes, comma-separated")
+    p.add_argument("--seeds", default="10", help="benchmark scenes (default 10)")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0, help="split and initialisation seed (as `curves`)")
+    p.add_argument("--work", default="runs/pph_curve", help="where the models and runs go")
+    p.add_argument("-o", "--out", required=True, help="directory for pph_curve.json and pph_curve.md")
+    args = p.parse_args(argv)
+    try:
+        sizes = sorted({int(s) for s in args.sizes.split(",") if s.strip()})
+    except ValueError:
+        p.error(f"--sizes must be comma-separated integers, got {args.sizes!r}")
+    work, out = Path(args.work), Path(args.out)
+    rows = []
+    for n in sizes:
+        model, run = work / "models" / f"mognet-{n}", work / "runs" / f"n{n}"
+        if not (model / "report.json").is_file():
+            mogbench("train", "--data", args.data, "-o", model, "--seed", args.seed, "--train-size", n)
+        mogbench("run", "--method", "mognet", "--model", f"mognet={model}", "--seeds", args.seeds,
+                 "--workers", args.workers, "--out", run, "-q")
+        rep = json.loads((model / "report.json").read_text())
+        summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else \
+            json.loads(next(run.rglob("summary.json")).read_text())
+        m = summary["metrics"]
+        rows.append({"n_train": rep["train"]["n"], "held_out_accuracy": rep["held_out"]["overall"],
+                     "held_out_n": rep["held_out"]["n"], "pph": m["picks_per_hour"],
+                     "success_rate": m["success_rate"], "grasped_per_attempt": m["grasped_per_attempt"],
+                     "model": str(model), "run": str(run)})
+    doc = {"data": args.data, "seeds": args.seeds, "seed": args.seed, "rows": rows,
+           "command": "python experiments/learning/pph_curve.py " + " ".join(argv or sys.argv[1:])}
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "pph_curve.json.tmp"
+    tmp.write_text(json.dumps(doc, indent=2) + "\n")
+    tmp.replace(out / "pph_curve.json")
+
+    def ci(v: dict) -> str:
+        return f"{v['mean']:.2f} ± {v['ci95']:.2f}" if v["mean"] < 10 else f"{v['mean']:.1f} ± {v['ci95']:.1f}"
+
+    lines = ["| training samples | held-out accuracy | PPH | success rate (%) | objects per attempt |",
+             "|---|---|---|---|---|"]
+    lines += [f"| {r['n_train']} | {100 * r['held_out_accuracy']:.1f} % of {r['held_out_n']} | {ci(r['pph'])} | "
+              f"{ci(r['success_rate'])} | {ci(r['grasped_per_attempt'])} |" for r in rows]
+    (out / "pph_curve.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
