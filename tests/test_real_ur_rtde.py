@@ -142,6 +142,19 @@ def _ctrl_c_during_a_move() -> None:
 
 
 def test_ctrl_c_during_a_move_stops_the_arm_within_2_s():
+    import signal
+
+    # Ctrl-C is Python's default SIGINT handler raising KeyboardInterrupt; a library loaded by an earlier test
+    # may have replaced it, and then interrupt_main() calls that handler instead, so install the default here.
+    print(f"\nSIGINT handler before the test: {signal.getsignal(signal.SIGINT)!r}")
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_attempts()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _ctrl_c_attempts() -> None:
     # Up to three attempts, each with a fresh controller: in 2 of 4 full CI runs on a loaded 2-core machine the
     # rehearsal controller's RTDE session dropped mid-move ("End of file", ur_rtde reconnecting) before the
     # interrupt, so the move never saw it (cause not found yet). A driver that ignores Ctrl-C fails all three.
