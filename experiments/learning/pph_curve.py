@@ -22,6 +22,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from mogbench.io import write_json_atomic, write_text_atomic
+
 
 def mogbench(*args: object) -> None:
     cmd = [sys.executable, "-m", "mogbench", *map(str, args)]
@@ -52,8 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         mogbench("run", "--method", "mognet", "--model", f"mognet={model}", "--seeds", args.seeds,
                  "--workers", args.workers, "--out", run, "-q")
         rep = json.loads((model / "report.json").read_text())
-        summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else \
-            json.loads(next(run.rglob("summary.json")).read_text())
+        summary = json.loads((run / "summary.json").read_text())  # a one-method run keeps it at the top
         m = summary["metrics"]
         rows.append({"n_train": rep["train"]["n"], "held_out_accuracy": rep["held_out"]["overall"],
                      "held_out_n": rep["held_out"]["n"], "pph": m["picks_per_hour"],
@@ -62,9 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     doc = {"data": args.data, "seeds": args.seeds, "seed": args.seed, "rows": rows,
            "command": "python experiments/learning/pph_curve.py " + " ".join(argv or sys.argv[1:])}
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / "pph_curve.json.tmp"
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(out / "pph_curve.json")
+    write_json_atomic(out / "pph_curve.json", doc)
 
     def ci(v: dict) -> str:
         return f"{v['mean']:.2f} ± {v['ci95']:.2f}" if v["mean"] < 10 else f"{v['mean']:.1f} ± {v['ci95']:.1f}"
@@ -73,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
              "|---|---|---|---|---|"]
     lines += [f"| {r['n_train']} | {100 * r['held_out_accuracy']:.1f} % of {r['held_out_n']} | {ci(r['pph'])} | "
               f"{ci(r['success_rate'])} | {ci(r['grasped_per_attempt'])} |" for r in rows]
-    (out / "pph_curve.md").write_text("\n".join(lines) + "\n")
+    write_text_atomic(out / "pph_curve.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 

@@ -79,6 +79,15 @@ def readings_at(state, group: tuple[int, ...], grasp: np.ndarray, mu: float) -> 
     return out
 
 
+def reset_sample(backend, scene, scene_seed: int, sample: int) -> np.random.Generator:
+    """Reset ``backend`` to sample ``sample``'s world (the scene's initial
+    state under that sample's own noise); returns the sample's draw
+    generator. The audit's run and its explanations both start here."""
+    ss_world, ss_draw = np.random.SeedSequence([scene_seed, AUDIT_CODE, sample]).spawn(2)
+    backend.reset(scene, np.random.default_rng(ss_world))
+    return np.random.default_rng(ss_draw)
+
+
 def arrangement(state, group: tuple[int, ...], grasp: np.ndarray, mu: float, conditions: str) -> dict:
     """How ``group`` lies between the jaws at ``grasp``, the facts that tell
     why a diameter condition rejected a set that held: ``u_overlap``, the
@@ -118,7 +127,7 @@ def explain_false_rejections(report: dict, backend_name: str = "mujoco") -> None
     from mogbench.harness.backends import make_backend
     from mogbench.scene.generate import generate_scene
 
-    backend = make_backend(backend_name, report["object_set"], Uncertainty(), perception=False)
+    backend = None  # built only if there is a false rejection to explain
     truths: dict[tuple[int, int], object] = {}
     try:
         for reading, r in report["readings"].items():
@@ -126,8 +135,9 @@ def explain_false_rejections(report: dict, backend_name: str = "mujoco") -> None
             for f in r["false_rejection_list"]:
                 key = (f["scene_seed"], f["sample"])
                 if key not in truths:
-                    ss_world, _ = np.random.SeedSequence([f["scene_seed"], AUDIT_CODE, f["sample"]]).spawn(2)
-                    backend.reset(generate_scene(f["scene_seed"]), np.random.default_rng(ss_world))
+                    if backend is None:
+                        backend = make_backend(backend_name, report["object_set"], Uncertainty(), perception=False)
+                    reset_sample(backend, generate_scene(f["scene_seed"]), *key)
                     truths[key] = backend.true_state()
                 a = arrangement(truths[key], tuple(f["delivered"]), np.array(f["executed"]), report["mu"], reading)
                 cause = ("infinite d*_f" if f["h_star_mm"] is None else "side by side" if a["u_overlap"] >= 0.1
@@ -136,7 +146,8 @@ def explain_false_rejections(report: dict, backend_name: str = "mujoco") -> None
                 causes[cause] += 1
             r["false_rejection_causes"] = causes
     finally:
-        backend.close()
+        if backend is not None:
+            backend.close()
 
 
 def run_scene(task: AuditTask) -> dict:
@@ -158,9 +169,7 @@ def run_scene(task: AuditTask) -> dict:
     rows = []
     try:
         for s in task.samples:
-            ss_world, ss_draw = np.random.SeedSequence([task.scene_seed, AUDIT_CODE, s]).spawn(2)
-            rng = np.random.default_rng(ss_draw)
-            backend.reset(scene, np.random.default_rng(ss_world))
+            rng = reset_sample(backend, scene, task.scene_seed, s)
             observed = backend.observe().state
             groups = [g for g in create_obj_groups(observed, draw.config.gripper, draw.config.max_group_size)
                       if len(g) >= 2]
