@@ -155,3 +155,56 @@ def test_open_dataset_refuses_missing_truncated_and_foreign(toy_module, tmp_path
     np.savez(tmp_path / "wide.npz", **{**cols, "vertices": np.zeros((len(cols["vertices"]), 3))})
     with pytest.raises(DatasetError, match=r"wide\.npz: 'grasp' must be \(S, 3\) and 'vertices' \(V, 2\)"):
         load_columns(tmp_path / "wide.npz")
+
+
+def test_on_policy_collects_the_models_own_choice_and_never_mixes_models(toy_module, tmp_path):
+    from mogbench.learning.collect import model_sha256
+    from mogbench.learning.scorer import load_mognet
+    from mogbench.planning.config import PlannerConfig
+    from mogbench.planning.groups import create_obj_groups
+    from mogbench.planning.mu_mog import plan_grasp
+    from mogbench.scene.generate import generate_scene
+
+    out = tmp_path / "d"
+    doc = collect_dataset("on-policy", 3, out, max_per_scene=4, backend="toycell:make", progress=lambda m: None,
+                          scorer="mognet-plus")
+    assert doc["scorer"] == "mognet-plus" and doc["scorer_sha256"] == model_sha256("mognet-plus")
+    first = from_columns(open_dataset(out)[0])[0]
+    # The first attempt of scene 1000 is what the model's planner chooses on it: Alg. 1's ranking of the
+    # multi-object groups (largest first, ties in the chunk's random order) and its first robust grasp.
+    state = generate_scene(1000).state()
+    rng = np.random.default_rng(np.random.SeedSequence([1000, 3]).spawn(2)[1])
+    groups = [g for g in create_obj_groups(state, PlannerConfig().gripper, 4) if len(g) >= 2]
+    ranked = sorted((groups[i] for i in rng.permutation(len(groups))), key=len, reverse=True)
+    plan = plan_grasp(state, PlannerConfig(), load_mognet("mognet-plus"), rng, groups=ranked)
+    assert first.group == plan.group and np.allclose(first.grasp, np.array(plan.grasp, dtype=float))
+    # The filtered policy (argmax gamma * A_T over groups in random order) chooses otherwise here.
+    other = collect_dataset("filtered", 1, tmp_path / "f", max_per_scene=4, backend="toycell:make",
+                            progress=lambda m: None)
+    assert other["n_samples"] == 1
+    f0 = from_columns(open_dataset(tmp_path / "f")[0])[0]
+    assert (f0.group, tuple(f0.grasp)) != (first.group, tuple(first.grasp))
+    # Resuming with another model is refused: its chunks would mix two policies.
+    with pytest.raises(DatasetError, match="other settings"):
+        collect_dataset("on-policy", 6, out, max_per_scene=4, backend="toycell:make", progress=lambda m: None,
+                        scorer="mognet")
+    with pytest.raises(ConfigError, match="--scorer"):
+        collect_dataset("on-policy", 3, tmp_path / "e", max_per_scene=4, backend="toycell:make",
+                        progress=lambda m: None)
+
+
+def test_trainplus_with_data_trains_on_the_aggregate_and_records_it(toy_module, tmp_path):
+    from mogbench.learning.plus_training import train_plus
+
+    collect_dataset("random", 40, tmp_path / "a", max_per_scene=4, backend="toycell:make", progress=lambda m: None)
+    collect_dataset("on-policy", 20, tmp_path / "b", max_per_scene=4, backend="toycell:make",
+                    progress=lambda m: None, scorer="mognet-plus", first_seed=2000)
+    groups = ("vertices", "band", "h0")
+    alone = train_plus(tmp_path / "a", tmp_path / "m1", ["gbt"], groups)
+    both = train_plus(tmp_path / "a", tmp_path / "m2", ["gbt"], groups, with_data=(tmp_path / "b",))
+    assert alone["dataset"]["n_samples"] == 40 and both["dataset"]["n_samples"] == 60
+    assert both["families"]["gbt"]["n"] == 12  # the seeded 20 % of all 60
+    (w,) = both["dataset"]["with"]
+    assert w["policy"] == "on-policy" and w["scorer"] == "mognet-plus" and w["n_samples"] == 20
+    with pytest.raises(DatasetError):
+        train_plus(tmp_path / "a", tmp_path / "m3", ["gbt"], groups, with_data=(tmp_path / "missing",))

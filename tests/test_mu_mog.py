@@ -88,3 +88,65 @@ def test_plan_on_a_benchmark_scene_is_deterministic_and_serialisable():
     d = a.to_json(with_candidates=True)
     assert set(d["grasp"]) == {"x", "y", "theta"} and -np.pi / 2 <= d["grasp"]["theta"] < np.pi / 2
     assert len(d["tried"][-1]["gamma"]) == len(d["tried"][-1]["candidates"])
+
+
+class GroupScorer:
+    """Scores every candidate of a group with that group's value (default 1)."""
+
+    name = "per-group"
+
+    def __init__(self, values: dict) -> None:
+        self.values = values
+
+    def score(self, state, group, cands):
+        return np.full(len(cands), float(self.values.get(tuple(group), 1.0)))
+
+
+def two_pairs_and_a_single():
+    # Two well separated pairs and one isolated square: groups (0, 1), (2, 3) and the singletons.
+    return make_state(square(-0.15, 0, 0.025), square(-0.123, 0, 0.025), square(0.1, 0, 0.025),
+                      square(0.127, 0, 0.025), square(0.0, 0.18, 0.025))
+
+
+def test_compare_groups_one_is_alg1_first_robust_grasp():
+    from dataclasses import replace
+
+    st = two_pairs_and_a_single()
+    scorer = GroupScorer({(0, 1): 0.2, (2, 3): 1.9})
+    a = plan_grasp(st, CFG, scorer, np.random.default_rng(3))
+    b = plan_grasp(st, replace(CFG, compare_groups=1), scorer, np.random.default_rng(3))
+    assert a.group == b.group and a.grasp == b.grasp and len(a.tried) == 1
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_compare_groups_takes_the_largest_gamma_times_score_over_the_robust_groups(seed):
+    from dataclasses import replace
+
+    st = two_pairs_and_a_single()
+    cfg = replace(CFG, compare_groups=4)
+    # Whatever order the ranking's tie-break gives the two pairs, the pair the scorer rates higher wins ...
+    for good, bad in (((0, 1), (2, 3)), ((2, 3), (0, 1))):
+        plan = plan_grasp(st, cfg, GroupScorer({good: 1.9, bad: 0.2}), np.random.default_rng(seed))
+        assert plan.group == good
+        # ... both pairs were planned, and no singleton: they only come when no multi-object group is robust.
+        assert sorted(g.group for g in plan.tried) == [(0, 1), (2, 3)]
+        best = max(plan.tried, key=lambda g: g.gamma[g.best] * g.score[g.best])
+        assert plan.gamma * plan.score == pytest.approx(best.gamma[best.best] * best.score[best.best])
+
+
+def test_compare_groups_falls_back_to_singletons_when_no_pair_is_robust():
+    from dataclasses import replace
+
+    st = two_pairs_and_a_single()
+    plan = plan_grasp(st, replace(CFG, compare_groups=4), GroupScorer({(0, 1): 0.0, (2, 3): 0.0}),
+                      np.random.default_rng(0))
+    assert len(plan.group) == 1 and plan.grasp is not None
+
+
+def test_compare_groups_is_validated_and_described():
+    from dataclasses import replace
+
+    with pytest.raises(PlanningError, match="compare_groups"):
+        PlannerConfig(compare_groups=0)
+    assert "compare_groups" not in PlannerConfig().describe()  # stored dataset keys are unchanged
+    assert "compare_groups=4" in replace(PlannerConfig(), compare_groups=4).describe()

@@ -21,8 +21,11 @@ def positive_int(text: str) -> int:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", required=True, choices=("filtered", "random"),
-                   help="filtered: best gamma*A_T of the necessary-condition-filtered candidates; random: any candidate")
+    p.add_argument("--policy", required=True, choices=("filtered", "random", "on-policy"),
+                   help="filtered: best gamma*A_T of the necessary-condition-filtered candidates; random: any "
+                   "candidate; on-policy: the grasp the --scorer model's planner chooses (DAgger-style data)")
+    p.add_argument("--scorer", default="", metavar="MODEL",
+                   help="with --policy on-policy: the model (shipped name or directory) whose planner chooses")
     p.add_argument("--samples", type=positive_int, default=1545, help="number of grasp samples (default: 1545, as the paper)")
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="dataset directory (e.g. data/mognet)")
     p.add_argument("--workers", type=positive_int, default=1,
@@ -48,7 +51,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def command_line(args: argparse.Namespace) -> str:
     return (f"python -m mogbench collect --policy {args.policy} --samples {args.samples} -o {args.out} "
             f"--first-seed {args.first_seed} --max-per-scene {args.max_per_scene} --backend {args.backend}"
-            + (f" --conditions {args.conditions}" if args.conditions != "parallel-jaw" else ""))
+            + (f" --conditions {args.conditions}" if args.conditions != "parallel-jaw" else "")
+            + (f" --scorer {args.scorer}" if args.scorer else ""))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
                               max_per_scene=args.max_per_scene, command=command_line(args), backend=args.backend,
                               config=config,
                               backend_options={"cell_config": args.cell_config} if args.cell_config else None,
-                              progress=display.line, on_samples=on_samples)
+                              progress=display.line, on_samples=on_samples, scorer=args.scorer)
     counts = doc["histogram"]["counts"]
     print(f"wrote {args.out}/dataset.npz: {doc['n_samples']} samples from {doc['n_scenes']} scenes "
           f"(seeds {doc['scene_seeds'][0]}-{doc['scene_seeds'][1]}) in {doc['wall_time_s']:.0f} s")

@@ -15,6 +15,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--families", default="gbt,mlp", help="families to compare by held-out log loss (default gbt,mlp)")
     p.add_argument("--drop", action="append", default=[], metavar="GROUP", help="leave an input group out")
     p.add_argument("--seed", type=int, default=0, help="split and initialisation seed (default 0)")
+    p.add_argument("--with-data", action="append", default=[], metavar="DIR",
+                   help="another dataset joined to --data before the split, e.g. on-policy samples "
+                   "(DAgger's aggregation; repeatable)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,9 +32,10 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--drop {bad[0]!r}: not an input group ({', '.join(GROUPS)})")
     families = [f.strip() for f in args.families.split(",") if f.strip()]
     command = (f"python -m mogbench trainplus --data {args.data} -o {args.out} --families {args.families} "
-               f"--seed {args.seed}" + "".join(f" --drop {g}" for g in args.drop))
+               f"--seed {args.seed}" + "".join(f" --drop {g}" for g in args.drop)
+               + "".join(f" --with-data {d}" for d in args.with_data))
     rep = train_plus(Path(args.data), Path(args.out), families, tuple(g for g in GROUPS if g not in args.drop),
-                     args.seed, command)
+                     args.seed, command, with_data=tuple(Path(d) for d in args.with_data))
     for fam, r in rep["families"].items():
         print(f"{fam:<4} held-out accuracy {100 * r['accuracy']:.1f}%  log loss {r['log_loss']:.3f}  "
               f"brier {r['brier']:.3f}  T={r.get('temperature')}  ({r['cpu_s']} CPU-s)")

@@ -18,7 +18,12 @@ changes):
    ``gen_grasp_cands``, and the grasp with the largest gamma * A_T is
    executed; a group whose best gamma * A_T is 0 is skipped for the next
    one. ``random`` (Rand-Net's data): a candidate of the unfiltered
-   ``gen_grasp_cands`` list, uniformly at random.
+   ``gen_grasp_cands`` list, uniformly at random. ``on-policy`` (beyond the
+   paper; DAgger-style data for a learned scorer, docs/learning.md): the
+   grasp that a learned planner itself would execute, mu-MOG with the
+   ``scorer`` model walking the groups largest first (Alg. 1's ranking), so
+   the labels cover the argmax choices that the model makes, which the
+   A_T-filtered data does not.
 4. Execute; the label is how many of the group's objects the simulation put
    in the box. Objects in the box or off the table are gone from the next
    observation; the scene continues from where the grasp left it (as on the
@@ -53,8 +58,8 @@ from mogbench.learning.dataset import (
 )
 from mogbench.planning.config import PlannerConfig
 
-POLICIES = ("filtered", "random")
-_POLICY_CODE = {"filtered": 1, "random": 2}
+POLICIES = ("filtered", "random", "on-policy")
+_POLICY_CODE = {"filtered": 1, "random": 2, "on-policy": 3}
 FIRST_COLLECTION_SEED = 1000
 """Collection scenes use seeds from here up; the benchmark uses 0-9."""
 
@@ -69,10 +74,16 @@ class ChunkTask:
     backend: str = "mujoco"
     """A ``mogbench.harness.backends`` name: mujoco, real, or module:factory."""
     backend_options: tuple[tuple[str, object], ...] = ()
+    scorer: str = ""
+    """``on-policy``: the model whose planner chooses the grasps (a shipped name or a directory)."""
+    scorer_sha256: str = ""
+    """The model's content hash, so that a resumed collection cannot mix models."""
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
             raise ConfigError(f"unknown collection policy {self.policy!r}; choose one of {', '.join(POLICIES)}")
+        if (self.policy == "on-policy") != bool(self.scorer):
+            raise ConfigError("--scorer MODEL is required with --policy on-policy, and only with it")
         from mogbench.scene.splits import reserved_seed
 
         split = reserved_seed(self.scene_seed)
@@ -82,8 +93,11 @@ class ChunkTask:
 
     def key(self) -> dict:
         """What a stored chunk must match to be reused on resume."""
-        return {"policy": self.policy, "scene_seed": self.scene_seed, "max_per_scene": self.max_per_scene,
-                "config": self.config.describe(), "object_set": self.object_set, "backend": self.backend}
+        key = {"policy": self.policy, "scene_seed": self.scene_seed, "max_per_scene": self.max_per_scene,
+               "config": self.config.describe(), "object_set": self.object_set, "backend": self.backend}
+        if self.scorer:  # only then: the keys of filtered and random chunks stay as they were
+            key.update(scorer=self.scorer, scorer_sha256=self.scorer_sha256)
+        return key
 
 
 def choose_grasp(state, groups, task: ChunkTask, rng: np.random.Generator):
@@ -95,6 +109,15 @@ def choose_grasp(state, groups, task: ChunkTask, rng: np.random.Generator):
     from mogbench.planning.scorers import IntersectionAreaScorer
 
     cfg = task.config
+    if task.policy == "on-policy":
+        from mogbench.learning.scorer import load_mognet
+
+        # Alg. 1's ranking (largest first, ties in the given random order) and its first robust grasp.
+        ranked = sorted(groups, key=len, reverse=True)
+        plan = plan_grasp(state, cfg, load_mognet(task.scorer), rng, groups=ranked)
+        if plan.grasp is None:
+            return None
+        return plan.group, np.array(plan.grasp, dtype=float), plan.gamma, len(plan.tried[-1].cands)
     if task.policy == "random":
         for group in groups:
             cands = gen_grasp_cands(state, group, cfg.gripper, cfg.n_points, cfg.n_theta)
@@ -214,6 +237,7 @@ def collect_dataset(
     backend: str = "mujoco",
     backend_options: dict | None = None,
     on_samples: Callable[[int, dict[str, np.ndarray] | None], None] | None = None,
+    scorer: str = "",
 ) -> dict:
     """Collect (or resume collecting) ``n_samples`` samples into ``out_dir``.
 
@@ -232,7 +256,9 @@ def collect_dataset(
     out_dir = Path(out_dir)
     config = config or PlannerConfig()
     opts = tuple(sorted((backend_options or {}).items()))
-    make = lambda seed: ChunkTask(policy, seed, max_per_scene, config, "frictional", backend, opts)  # noqa: E731
+    scorer_sha = model_sha256(scorer) if scorer else ""
+    make = lambda seed: ChunkTask(policy, seed, max_per_scene, config, "frictional", backend, opts,  # noqa: E731
+                                  scorer, scorer_sha)
     chunks: dict[int, dict[str, np.ndarray]] = {}
     t0 = time.perf_counter()
     collect_s = 0.0
@@ -293,6 +319,7 @@ def collect_dataset(
         "histogram": {"classes": list(range(len(hist))), "counts": hist},
         "scene_seeds": [used[0], used[-1]], "n_scenes": len(used), "max_per_scene": max_per_scene,
         "object_set": "frictional", "backend": backend, "planner_config": config.describe(), "conditions": config.conditions,
+        **({"scorer": scorer, "scorer_sha256": scorer_sha} if scorer else {}),
         "uncertainty": repr(_uncertainty()),
         "command": command, "sha256": sha,
         "wall_time_s": round(time.perf_counter() - t0, 1), "chunk_compute_s_this_run": round(collect_s, 1),
@@ -301,6 +328,17 @@ def collect_dataset(
     write_json_atomic(out_dir / DATASET_JSON, doc)
     write_json_atomic(out_dir / "histogram.json", {"policy": policy, **doc["histogram"]})
     return doc
+
+
+def model_sha256(name_or_path: str) -> str:
+    """The content hash of a model (a shipped name or a directory); loading it
+    first checks that it is a model this checkout can use."""
+    from mogbench.learning.modelfile import MODEL_JSON
+    from mogbench.learning.scorer import load_mognet, resolve_model_dir
+    from mogbench.loading import load_document
+
+    load_mognet(name_or_path)
+    return str(load_document(resolve_model_dir(name_or_path) / MODEL_JSON, "model", fmt="json")["content_sha256"])
 
 
 def _uncertainty():

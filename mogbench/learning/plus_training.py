@@ -16,16 +16,22 @@ from mogbench.learning.training import split_indices
 
 
 def train_plus(data_dir: Path, out_dir: Path, families: list[str], groups: tuple[str, ...], seed: int = 0,
-               command: str = "", test_fraction: float = 0.2) -> dict:
+               command: str = "", test_fraction: float = 0.2, with_data: tuple[Path, ...] = ()) -> dict:
+    """``with_data``: more datasets whose samples join ``data_dir``'s before the
+    split (DAgger's aggregation: the on-policy samples of a planner with the
+    data its model was trained on)."""
     from mogbench.errors import ConfigError
     from mogbench.io import write_json_atomic
     from mogbench.learning.collect import library_versions
-    from mogbench.learning.dataset import histogram, open_dataset
+    from mogbench.learning.dataset import concat_columns, histogram, open_dataset
     from mogbench.learning.plus_file import load_plus, save_plus
 
     if not families:
         raise ConfigError("no model family given")
     cols, doc = open_dataset(Path(data_dir))
+    extra = [open_dataset(Path(d)) for d in with_data]
+    if extra:
+        cols = concat_columns([cols, *(c for c, _ in extra)])
     spec = ExtendedSpec(groups)
     x, y, n_o = dataset_extended(cols, spec)
     tr, te = split_indices(len(y), test_fraction, seed)
@@ -43,7 +49,10 @@ def train_plus(data_dir: Path, out_dir: Path, families: list[str], groups: tuple
                                      "policy": doc.get("policy"), "command": doc.get("command"),
                                      "histogram": histogram(y),
                                      "context_recorded": float(cols["has_context"].mean()) if "has_context" in cols
-                                     else 0.0},
+                                     else 0.0,
+                                     "with": [{"path": str(d), "sha256": o.get("sha256"), "policy": o.get("policy"),
+                                               "scorer": o.get("scorer"), "n_samples": o.get("n_samples")}
+                                              for d, (_, o) in zip(with_data, extra)]},
                          "seed": seed, "test_fraction": test_fraction, "n_train": int(len(tr)),
                          "n_test": int(len(te)), "command": command, **info},
             "held_out": figures[chosen], "library_versions": library_versions()}

@@ -25,6 +25,7 @@ COUNT_METHOD_MODULES: dict[str, str] = {
 # Beyond the paper (issue 13): run by name, not in 'all' (Table II's rows stay the paper's).
 BEYOND_METHOD_MODULES: dict[str, str] = {
     "mognet-plus": "mogbench.methods.mognet_plus",
+    "mognet-plus-groups": "mogbench.methods.mognet_plus_groups",
 }
 
 

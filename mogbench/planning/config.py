@@ -58,6 +58,16 @@ class PlannerConfig:
     """Reading of d*_f (``CONDITIONS``). Not in repr, so that the repr of a
     parallel-jaw config -- part of stored dataset keys -- is what it was
     before this option existed; ``describe()`` includes it."""
+    compare_groups: int = field(default=1, repr=False)
+    """Robust multi-object groups whose best gamma * score are compared before
+    one is chosen. 1 is Alg. 1: the first group with a robust grasp. Above 1
+    (beyond the paper, MOG-Net+ group choice): the walk goes on through the
+    ranked groups until this many groups of two or more objects have a robust
+    grasp (or the groups run out) and takes the largest gamma * score among
+    them; single-object groups are still tried, in Alg. 1's order, only when
+    no multi-object group has one, because a scorer learned on multi-object
+    grasps says nothing reliable about singletons. Not in repr, like
+    ``conditions``."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.mu) and self.mu >= 0):
@@ -67,10 +77,16 @@ class PlannerConfig:
                 raise PlanningError(f"PlannerConfig.{name} must be >= 1, got {getattr(self, name)}")
         if any(s < 0 for s in (*self.sigma_u, self.sigma_x)):
             raise PlanningError("PlannerConfig noise standard deviations must be >= 0")
+        if int(self.compare_groups) < 1:
+            raise PlanningError(f"PlannerConfig.compare_groups must be >= 1, got {self.compare_groups}")
         if self.conditions not in CONDITIONS:
             raise PlanningError(f"unknown conditions {self.conditions!r}; choose one of {', '.join(CONDITIONS)}")
 
     def describe(self) -> str:
         """repr plus the conditions when they are not the default."""
         r = repr(self)
-        return r if self.conditions == DEFAULT_CONDITIONS else f"{r[:-1]}, conditions={self.conditions!r})"
+        if self.conditions != DEFAULT_CONDITIONS:
+            r = f"{r[:-1]}, conditions={self.conditions!r})"
+        if self.compare_groups != 1:
+            r = f"{r[:-1]}, compare_groups={self.compare_groups})"
+        return r

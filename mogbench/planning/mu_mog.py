@@ -124,7 +124,9 @@ def plan_grasp(
     """Alg. 1, lines 3-6: walk the ranked groups and return the first robust
     grasp found. ``groups`` overrides CreateObjGroups (data collection picks
     its own group). With ``config.single_object_only`` only singletons are
-    tried (Frictional SOG)."""
+    tried (Frictional SOG). With ``config.compare_groups`` = K > 1 the walk
+    compares the first K multi-object groups that have a robust grasp and
+    takes the one with the largest gamma * score (``PlannerConfig``)."""
     t0 = time.perf_counter()
     if groups is None:
         groups = create_obj_groups(state, config.gripper, config.max_group_size)
@@ -132,12 +134,22 @@ def plan_grasp(
             groups = [g for g in groups if len(g) == 1]
         groups = rank_obj_groups(groups, random_state)
     tried: list[GroupPlan] = []
+    robust: list[GroupPlan] = []
     for group in groups:
+        if robust and len(group) == 1:
+            break  # the ranking puts singletons last: the multi-object comparison is complete
         gp = mu_mog(state, group, config, scorer, random_state)
         tried.append(gp)
-        if gp.best is not None:
-            return Plan(
-                gp.grasp, group, float(gp.gamma[gp.best]), float(gp.score[gp.best]),
-                time.perf_counter() - t0, tuple(tried), scorer.name,
-            )
-    return Plan(None, (), 0.0, 0.0, time.perf_counter() - t0, tuple(tried), scorer.name)
+        if gp.best is None:
+            continue
+        robust.append(gp)
+        if len(robust) >= config.compare_groups or len(group) == 1:
+            break
+    if not robust:
+        return Plan(None, (), 0.0, 0.0, time.perf_counter() - t0, tuple(tried), scorer.name)
+    # max() keeps the first of equal values: with K = 1 this is Alg. 1's first robust grasp.
+    gp = max(robust, key=lambda g: float(g.gamma[g.best] * g.score[g.best]))  # type: ignore[index]
+    k = gp.best
+    assert k is not None
+    return Plan(gp.grasp, gp.group, float(gp.gamma[k]), float(gp.score[k]),
+                time.perf_counter() - t0, tuple(tried), scorer.name)
