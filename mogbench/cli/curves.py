@@ -18,6 +18,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="split, subset and initialisation seed (default 0)")
     p.add_argument("--plot", default=None, metavar="PNG", help="write the learning-curve plot here")
     p.add_argument("-o", "--out", default=None, metavar="JSON", help="write the report here")
+    p.add_argument("--append", action="store_true",
+                   help="add this run's rows to the report already at --out (same dataset, seed and split), "
+                   "e.g. families or sizes run in separate processes")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -25,8 +28,9 @@ def run(args: argparse.Namespace) -> int:
 
     from mogbench.errors import ConfigError
     from mogbench.io import write_json_atomic
-    from mogbench.learning.curves import plot_curves, run_curves
+    from mogbench.learning.curves import merge_reports, plot_curves, run_curves
     from mogbench.learning.extended import GROUPS
+    from mogbench.loading import load_object
 
     try:
         sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
@@ -36,11 +40,16 @@ def run(args: argparse.Namespace) -> int:
     if bad:
         raise ConfigError(f"--drop {bad[0]!r}: not an input group ({', '.join(GROUPS)})")
     groups = tuple(g for g in GROUPS if g not in args.drop)
+    if args.append and not args.out:
+        raise ConfigError("--append needs -o/--out: the report to add to")
+    old = load_object(Path(args.out), "results", fmt="json") if args.append else None
     rep = run_curves(Path(args.data), sizes, [f.strip() for f in args.families.split(",") if f.strip()],
                      seed=args.seed, groups=groups, ablate=args.ablate)
     rep["command"] = "python -m mogbench curves " + " ".join(
         f"--{k.replace('_', '-')} {v}" for k, v in (("data", args.data), ("sizes", args.sizes),
                                                     ("families", args.families), ("seed", args.seed)))
+    if old is not None:
+        rep = merge_reports(old, rep, args.out)
     if args.out:
         write_json_atomic(Path(args.out), rep)
     if args.plot:

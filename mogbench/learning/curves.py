@@ -106,6 +106,32 @@ def run_curves(data_dir: Path, sizes: list[int], families: list[str], seed: int 
     return report
 
 
+def merge_reports(old: dict, new: dict, source: str = "report") -> dict:
+    """``new``'s rows added to ``old``'s (a row of the same family, size and
+    inputs replaced): curves measured in separate runs, e.g. one process per
+    family on a 2-core machine. Only reports of the same dataset (hash), seed
+    and held-out part can be merged."""
+    from mogbench.errors import ConfigError
+
+    for k in ("data_sha256", "seed", "n_held_out", "n_samples"):
+        if old.get(k) != new.get(k):
+            raise ConfigError(f"{source}: cannot append, its {k} is {old.get(k)!r} and this run's {new.get(k)!r} "
+                              "(another dataset, seed or split)")
+
+    def key(r: dict) -> tuple:
+        return (r["family"], r["n_train"], tuple(r["groups"]), r.get("dropped"))
+
+    out = {**old, "rows": list(old["rows"]), "ablations": list(old["ablations"])}
+    for part in ("rows", "ablations"):
+        fresh = {key(r) for r in new[part]}
+        out[part] = [r for r in out[part] if key(r) not in fresh] + list(new[part])
+    out["sizes"] = sorted({r["n_train"] for r in out["rows"]})
+    commands = old.get("commands") or [old.get("command", "")]
+    out["commands"] = [c for c in commands if c] + [new.get("command", "")]
+    out["command"] = " && ".join(out["commands"])
+    return out
+
+
 def _spans(spec: ExtendedSpec) -> list[tuple[int, int, str]]:
     out, a = [], 0
     for name, w in spec.widths().items():
