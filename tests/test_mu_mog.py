@@ -102,43 +102,49 @@ class GroupScorer:
         return np.full(len(cands), float(self.values.get(tuple(group), 1.0)))
 
 
-def two_pairs_and_a_single():
-    # Two well separated pairs and one isolated square: groups (0, 1), (2, 3) and the singletons.
-    return make_state(square(-0.15, 0, 0.025), square(-0.123, 0, 0.025), square(0.1, 0, 0.025),
-                      square(0.127, 0, 0.025), square(0.0, 0.18, 0.025))
+def a_row_a_pair_and_a_single():
+    # A row of three 20 mm squares (groups (0, 1, 2), (0, 1), (1, 2)), a pair far away (3, 4), a lone square (5).
+    return make_state(square(-0.15, 0, 0.02), square(-0.128, 0, 0.02), square(-0.106, 0, 0.02),
+                      square(0.1, 0, 0.02), square(0.122, 0, 0.02), square(0.0, 0.18, 0.02))
 
 
-def test_compare_groups_one_is_alg1_first_robust_grasp():
+PAIRS = ((0, 1), (1, 2), (3, 4))
+
+
+def test_compare_groups_zero_is_alg1_the_first_robust_grasp_of_the_largest_group():
+    st = a_row_a_pair_and_a_single()
+    scorer = GroupScorer({(0, 1, 2): 0.2, **{p: 1.9 for p in PAIRS}})
+    plan = plan_grasp(st, CFG, scorer, np.random.default_rng(3))
+    assert CFG.compare_groups == 0 and plan.group == (0, 1, 2) and len(plan.tried) == 1
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compare_groups_takes_the_largest_gamma_times_score_over_k_groups_per_size(seed):
     from dataclasses import replace
 
-    st = two_pairs_and_a_single()
-    scorer = GroupScorer({(0, 1): 0.2, (2, 3): 1.9})
-    a = plan_grasp(st, CFG, scorer, np.random.default_rng(3))
-    b = plan_grasp(st, replace(CFG, compare_groups=1), scorer, np.random.default_rng(3))
-    assert a.group == b.group and a.grasp == b.grasp and len(a.tried) == 1
+    st = a_row_a_pair_and_a_single()
+    cfg = replace(CFG, compare_groups=1)
+    # The pairs are rated higher: one of them wins over the triple that Alg. 1 would take ...
+    plan = plan_grasp(st, cfg, GroupScorer({(0, 1, 2): 0.2, **{p: 1.9 for p in PAIRS}}), np.random.default_rng(seed))
+    assert plan.group in PAIRS
+    # ... after the triple and exactly one pair (K = 1 per size) were planned, and no singleton.
+    sizes = sorted(len(g.group) for g in plan.tried)
+    assert sizes == [2, 3]
+    best = max(plan.tried, key=lambda g: g.gamma[g.best] * g.score[g.best])
+    assert plan.gamma * plan.score == pytest.approx(best.gamma[best.best] * best.score[best.best])
+    # The triple rated higher wins.
+    plan = plan_grasp(st, cfg, GroupScorer({(0, 1, 2): 3.0, **{p: 0.2 for p in PAIRS}}), np.random.default_rng(seed))
+    assert plan.group == (0, 1, 2)
+    # K = 2: two pairs are compared.
+    plan = plan_grasp(st, replace(CFG, compare_groups=2), GroupScorer({(0, 1, 2): 0.2}), np.random.default_rng(seed))
+    assert sorted(len(g.group) for g in plan.tried) == [2, 2, 3]
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_compare_groups_takes_the_largest_gamma_times_score_over_the_robust_groups(seed):
+def test_compare_groups_falls_back_to_singletons_when_no_multi_object_group_is_robust():
     from dataclasses import replace
 
-    st = two_pairs_and_a_single()
-    cfg = replace(CFG, compare_groups=4)
-    # Whatever order the ranking's tie-break gives the two pairs, the pair the scorer rates higher wins ...
-    for good, bad in (((0, 1), (2, 3)), ((2, 3), (0, 1))):
-        plan = plan_grasp(st, cfg, GroupScorer({good: 1.9, bad: 0.2}), np.random.default_rng(seed))
-        assert plan.group == good
-        # ... both pairs were planned, and no singleton: they only come when no multi-object group is robust.
-        assert sorted(g.group for g in plan.tried) == [(0, 1), (2, 3)]
-        best = max(plan.tried, key=lambda g: g.gamma[g.best] * g.score[g.best])
-        assert plan.gamma * plan.score == pytest.approx(best.gamma[best.best] * best.score[best.best])
-
-
-def test_compare_groups_falls_back_to_singletons_when_no_pair_is_robust():
-    from dataclasses import replace
-
-    st = two_pairs_and_a_single()
-    plan = plan_grasp(st, replace(CFG, compare_groups=4), GroupScorer({(0, 1): 0.0, (2, 3): 0.0}),
+    st = a_row_a_pair_and_a_single()
+    plan = plan_grasp(st, replace(CFG, compare_groups=1), GroupScorer({g: 0.0 for g in ((0, 1, 2), *PAIRS)}),
                       np.random.default_rng(0))
     assert len(plan.group) == 1 and plan.grasp is not None
 
@@ -147,6 +153,44 @@ def test_compare_groups_is_validated_and_described():
     from dataclasses import replace
 
     with pytest.raises(PlanningError, match="compare_groups"):
-        PlannerConfig(compare_groups=0)
+        PlannerConfig(compare_groups=-1)
     assert "compare_groups" not in PlannerConfig().describe()  # stored dataset keys are unchanged
-    assert "compare_groups=4" in replace(PlannerConfig(), compare_groups=4).describe()
+    assert "compare_groups=2" in replace(PlannerConfig(), compare_groups=2).describe()
+
+
+def test_a_bounded_scorer_is_asked_twice_at_most_and_the_argmax_is_unchanged():
+    """``score_candidates``: an object-counting scorer (score <= group size) is
+    asked for the FIRST_BATCH candidates of largest gamma, then only for those
+    whose bound can still beat them; the grasp is the one of asking all."""
+    from mogbench.planning.mu_mog import FIRST_BATCH
+
+    class Counting:
+        name = "counting"
+
+        def __init__(self, bounded: bool) -> None:
+            self.calls = []
+            if bounded:
+                self.max_score_per_object = 1.0
+
+        def score(self, state, group, cands):
+            self.calls.append(len(cands))
+            # Any deterministic function of the candidate, in [0, len(group)].
+            return len(group) * (0.5 + 0.5 * np.sin(7 * cands[:, 0] + 5 * cands[:, 1] + cands[:, 2]) ** 2)
+
+    st = load_scene(benchmark_scene_path(2)).state()
+    groups = [g for g in __import__("mogbench.planning.groups", fromlist=["x"]).create_obj_groups(
+        st, CFG.gripper, 4) if len(g) == 2][:6]
+    asked_fewer = 0
+    for g in groups:
+        full, bounded = Counting(False), Counting(True)
+        a = mu_mog(st, g, CFG, full, np.random.default_rng(1))
+        b = mu_mog(st, g, CFG, bounded, np.random.default_rng(1))
+        assert a.best == b.best and len(full.calls) <= 1 and len(bounded.calls) <= 2
+        live = int((a.gamma > 0).sum())
+        if live > FIRST_BATCH:
+            assert bounded.calls[0] == FIRST_BATCH
+            # Every candidate left unasked could not have won: gamma * N_g^max below the best value.
+            unasked = (a.gamma > 0) & np.isnan(b.score)
+            assert np.all(a.gamma[unasked] * len(g) < a.gamma[a.best] * a.score[a.best])
+            asked_fewer += sum(bounded.calls) < live
+    assert asked_fewer, "no group had enough candidates to prune: the test does not exercise the bound"

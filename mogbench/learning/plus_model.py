@@ -19,6 +19,7 @@ was not fitted on: q_c ~ p_c^(1/T), renormalised over 0..n_o.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -52,22 +53,34 @@ class TreeEnsemble:
     classes: np.ndarray  # (C_seen,) int64, the N_g of each raw column
 
     def raw(self, x: np.ndarray) -> np.ndarray:
-        """(K, C_seen) raw scores, all trees at once, one level per step."""
+        """(K, C_seen) raw scores, all trees at once, one level per step; each
+        step moves only the (candidate, tree) walks that have not reached a
+        leaf, so the work is the total path length, not K x T x the depth of
+        the deepest tree."""
         k, t = len(x), len(self.offset) - 1
-        root = self.offset[:-1]
-        node = np.broadcast_to(root, (k, t)).copy()
-        rows = np.arange(k)[:, None]
-        for _ in range(int(np.diff(self.offset).max()) + 1):
-            leaf = self.is_leaf[node]
-            if leaf.all():
-                break
-            xv = x[rows, self.feature[node]]
-            go_left = np.where(np.isnan(xv), self.missing_left[node], xv <= self.threshold[node])
-            nxt = root[None, :] + np.where(go_left, self.left[node], self.right[node])
-            node = np.where(leaf, node, nxt)
+        left, right = self._children
+        node = np.tile(self.offset[:-1], k)  # walk i = (candidate i // t, tree i % t)
+        row = np.repeat(np.arange(k), t)
+        nan_in = bool(np.isnan(x).any())
+        active = np.flatnonzero(~self.is_leaf[node])
+        while active.size:
+            n = node[active]
+            xv = x[row[active], self.feature[n]]
+            go_left = xv <= self.threshold[n]
+            if nan_in:
+                go_left = np.where(np.isnan(xv), self.missing_left[n], go_left)
+            n = np.where(go_left, left[n], right[n])
+            node[active] = n
+            active = active[~self.is_leaf[n]]
         out = np.tile(self.baseline, (k, 1))
-        np.add.at(out.T, self.tree_class, self.value[node].T)
+        np.add.at(out.T, self.tree_class, self.value[node.reshape(k, t)].T)
         return out
+
+    @cached_property
+    def _children(self) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right children as absolute node indices."""
+        root = np.repeat(self.offset[:-1], np.diff(self.offset))
+        return root + self.left, root + self.right
 
     def proba(self, x: np.ndarray) -> np.ndarray:
         """(K, N_CLASSES) softmax over the classes seen, 0 for the others."""

@@ -16,6 +16,8 @@ from mogbench.state import State
 
 class PlusScorer:
     uses_gamma = True
+    max_score_per_object = 1.0
+    """E[N_g] never exceeds the group's size (``mu_mog.score_candidates``)."""
 
     def __init__(self, model: PlusModel, name: str = "mognet-plus") -> None:
         self.model = model

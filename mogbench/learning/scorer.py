@@ -23,6 +23,9 @@ CONDITIONS = {"mognet-paper": "paper"}
 class MogNetScorer:
     """``mogbench.planning.scorers.Scorer`` backed by a MOG-Net model."""
 
+    max_score_per_object = 1.0
+    """The predicted N_g never exceeds the group's size (``mu_mog.score_candidates``)."""
+
     def __init__(self, model: MogNet, name: str = "mognet") -> None:
         self.model = model
         self.name = name

@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", type=int, default=10, help="benchmark scenes 0..N-1")
     p.add_argument("--scorer", default="area", help="'area' (A_T) or a model name/path, e.g. mognet")
     p.add_argument("--conditions", default="parallel-jaw", help="parallel-jaw (default) or paper")
+    p.add_argument("--method", default=None,
+                   help="time this method's own planner (e.g. mognet-plus-groups, whose walk compares groups) "
+                   "instead of Alg. 1 with --mu/--scorer; --mc and --conditions still apply")
 
 
 def run_bench(args: argparse.Namespace) -> dict:
@@ -32,7 +35,16 @@ def run_bench(args: argparse.Namespace) -> dict:
     from mogbench.scene.format import load_scene
 
     config = PlannerConfig(mu=args.mu, n_mc=args.mc, conditions=check_conditions(args.conditions, "--conditions"))
-    scorer = scorer_by_name(args.scorer, config.gripper)
+    scorer = scorer_by_name(args.scorer, config.gripper) if args.method is None else None
+    if args.method is not None:
+        from dataclasses import replace
+
+        from mogbench.methods.registry import get_method
+
+        planner = get_method(args.method).make_planner()
+        config = replace(planner.config, n_mc=args.mc, conditions=config.conditions)  # type: ignore[attr-defined]
+        scorer = planner.scorer  # type: ignore[attr-defined]
+    assert scorer is not None
     times, candidates, found = [], 0, 0
     for seed in range(args.seeds):
         state = load_scene(benchmark_scene_path(seed)).state()
@@ -58,6 +70,8 @@ def run_bench(args: argparse.Namespace) -> dict:
         "mc_condition_checks_per_s": round(candidates * config.n_mc / float(t.sum())),
         "mc_samples": config.n_mc,
         "scorer": scorer.name,
+        "method": args.method,
+        "compare_groups": config.compare_groups,
         "conditions": config.conditions,
         "grasps_found": int(found),
         "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",

@@ -58,16 +58,17 @@ class PlannerConfig:
     """Reading of d*_f (``CONDITIONS``). Not in repr, so that the repr of a
     parallel-jaw config -- part of stored dataset keys -- is what it was
     before this option existed; ``describe()`` includes it."""
-    compare_groups: int = field(default=1, repr=False)
-    """Robust multi-object groups whose best gamma * score are compared before
-    one is chosen. 1 is Alg. 1: the first group with a robust grasp. Above 1
-    (beyond the paper, MOG-Net+ group choice): the walk goes on through the
-    ranked groups until this many groups of two or more objects have a robust
-    grasp (or the groups run out) and takes the largest gamma * score among
-    them; single-object groups are still tried, in Alg. 1's order, only when
-    no multi-object group has one, because a scorer learned on multi-object
-    grasps says nothing reliable about singletons. Not in repr, like
-    ``conditions``."""
+    compare_groups: int = field(default=0, repr=False)
+    """0 is Alg. 1: the first ranked group with a robust grasp is executed.
+    K >= 1 (beyond the paper, MOG-Net+ with group choice): mu-MOG runs on the
+    ranked groups until K groups *of each size* from N_g^max down to 2 have a
+    robust grasp (or the groups run out), and the largest gamma * score among
+    them is executed, so that a pair the scorer expects to deliver 1.9 objects
+    can win over a triple it expects to deliver 1.1 (Alg. 1 takes the triple:
+    larger groups come first). Single-object groups are tried, in Alg. 1's
+    order, only when no multi-object group has a robust grasp, because a
+    scorer learned on multi-object grasps says nothing reliable about
+    singletons. Not in repr, like ``conditions``."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.mu) and self.mu >= 0):
@@ -77,8 +78,8 @@ class PlannerConfig:
                 raise PlanningError(f"PlannerConfig.{name} must be >= 1, got {getattr(self, name)}")
         if any(s < 0 for s in (*self.sigma_u, self.sigma_x)):
             raise PlanningError("PlannerConfig noise standard deviations must be >= 0")
-        if int(self.compare_groups) < 1:
-            raise PlanningError(f"PlannerConfig.compare_groups must be >= 1, got {self.compare_groups}")
+        if int(self.compare_groups) < 0:
+            raise PlanningError(f"PlannerConfig.compare_groups must be >= 0, got {self.compare_groups}")
         if self.conditions not in CONDITIONS:
             raise PlanningError(f"unknown conditions {self.conditions!r}; choose one of {', '.join(CONDITIONS)}")
 
@@ -87,6 +88,6 @@ class PlannerConfig:
         r = repr(self)
         if self.conditions != DEFAULT_CONDITIONS:
             r = f"{r[:-1]}, conditions={self.conditions!r})"
-        if self.compare_groups != 1:
+        if self.compare_groups != 0:
             r = f"{r[:-1]}, compare_groups={self.compare_groups})"
         return r

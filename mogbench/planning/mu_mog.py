@@ -78,6 +78,47 @@ class Plan:
         return d
 
 
+FIRST_BATCH = 64
+"""Candidates a bounded scorer rates first, those with the largest gamma."""
+
+
+def score_candidates(state: State, group: tuple[int, ...], cands: np.ndarray, gamma: np.ndarray,
+                     live: np.ndarray, scorer: Scorer, score: np.ndarray) -> np.ndarray:
+    """Fill ``score`` at the candidates that can be the argmax of gamma * score
+    and return their indices, ascending. Only candidates with gamma > 0
+    (``live``) can win: gamma * N_g = 0 otherwise. A scorer that counts
+    objects (``max_score_per_object``: score <= that times the group size,
+    e.g. an expected N_g) is asked in two batches: the ``FIRST_BATCH`` live
+    candidates with the largest gamma, then only those whose bound
+    gamma * N_g^max reaches the best value found, which nothing else can beat.
+    The argmax (ties to the lowest index) is the one of scoring them all;
+    the unasked ones stay NaN."""
+
+    def ask(idx: np.ndarray) -> None:
+        if getattr(scorer, "uses_gamma", False):  # a scorer that takes gamma as an input (mognet-plus)
+            s = np.asarray(scorer.score(state, group, cands[idx], gamma=gamma[idx]), dtype=float)
+        else:
+            s = np.asarray(scorer.score(state, group, cands[idx]), dtype=float)
+        if s.shape != idx.shape:
+            raise PlanningError(f"scorer {scorer.name!r} returned shape {s.shape} for {len(idx)} candidates")
+        score[idx] = s
+
+    per_object = getattr(scorer, "max_score_per_object", None)
+    if per_object is None or len(live) <= FIRST_BATCH:
+        ask(live)
+        return live
+    order = live[np.argsort(-gamma[live], kind="stable")]
+    first = np.sort(order[:FIRST_BATCH])
+    ask(first)
+    found = float(np.max(gamma[first] * score[first]))
+    rest = order[FIRST_BATCH:]
+    # (1 + 1e-9): an expected count can exceed N_g^max by rounding; such a tie must still be asked.
+    rest = np.sort(rest[gamma[rest] * (per_object * len(group)) * (1 + 1e-9) >= found])
+    if len(rest):
+        ask(rest)
+    return np.union1d(first, rest)
+
+
 def mu_mog(
     state: State,
     group: tuple[int, ...],
@@ -94,21 +135,12 @@ def mu_mog(
         return GroupPlan(group, empty, np.zeros(0), np.zeros(0), h_star, None)
     cands = gen_grasp_cands(state, group, config.gripper, config.n_points, config.n_theta, config.reachable)
     gamma = necessary_conds_proba(state, group, cands, config, random_state, h_star=h_star)
-    # Score, in one batch, only the candidates that can win: gamma = 0 makes
-    # gamma * N_g = 0. Saves the scorer's cost on hopeless groups.
-    live = np.flatnonzero(gamma > 0)
     score = np.full(len(cands), np.nan)
-    if len(live):
-        if getattr(scorer, "uses_gamma", False):  # a scorer that takes gamma as an input (mognet-plus)
-            s = np.asarray(scorer.score(state, group, cands[live], gamma=gamma[live]), dtype=float)
-        else:
-            s = np.asarray(scorer.score(state, group, cands[live]), dtype=float)
-        if s.shape != live.shape:
-            raise PlanningError(f"scorer {scorer.name!r} returned shape {s.shape} for {len(live)} candidates")
-        score[live] = s
+    live = np.flatnonzero(gamma > 0)
     best = None
     if len(live):
-        k = int(live[np.argmax(gamma[live] * score[live])])
+        scored = score_candidates(state, group, cands, gamma, live, scorer, score)
+        k = int(scored[np.argmax(gamma[scored] * score[scored])])
         if gamma[k] * score[k] > 0:
             best = k
     return GroupPlan(group, cands, gamma, score, h_star, best)
@@ -124,32 +156,39 @@ def plan_grasp(
     """Alg. 1, lines 3-6: walk the ranked groups and return the first robust
     grasp found. ``groups`` overrides CreateObjGroups (data collection picks
     its own group). With ``config.single_object_only`` only singletons are
-    tried (Frictional SOG). With ``config.compare_groups`` = K > 1 the walk
-    compares the first K multi-object groups that have a robust grasp and
-    takes the one with the largest gamma * score (``PlannerConfig``)."""
+    tried (Frictional SOG). With ``config.compare_groups`` = K >= 1 the
+    walk compares, for each multi-object group size, the first K groups of that
+    size that have a robust grasp and takes the largest gamma * score
+    (``PlannerConfig``)."""
     t0 = time.perf_counter()
     if groups is None:
         groups = create_obj_groups(state, config.gripper, config.max_group_size)
         if config.single_object_only:
             groups = [g for g in groups if len(g) == 1]
         groups = rank_obj_groups(groups, random_state)
+    k = config.compare_groups
     tried: list[GroupPlan] = []
     robust: list[GroupPlan] = []
+    per_size: dict[int, int] = {}
     for group in groups:
-        if robust and len(group) == 1:
-            break  # the ranking puts singletons last: the multi-object comparison is complete
+        n = len(group)
+        if robust and n == 1:
+            break  # singletons come last in the ranking: the multi-object comparison is complete
+        if k and per_size.get(n, 0) >= k:
+            continue  # K robust groups of this size are in the comparison already
         gp = mu_mog(state, group, config, scorer, random_state)
         tried.append(gp)
         if gp.best is None:
             continue
         robust.append(gp)
-        if len(robust) >= config.compare_groups or len(group) == 1:
-            break
+        per_size[n] = per_size.get(n, 0) + 1
+        if not k or n == 1:
+            break  # Alg. 1: the first robust grasp
     if not robust:
         return Plan(None, (), 0.0, 0.0, time.perf_counter() - t0, tuple(tried), scorer.name)
-    # max() keeps the first of equal values: with K = 1 this is Alg. 1's first robust grasp.
+    # max() keeps the first of equal values; with K = 0 there is one candidate, Alg. 1's.
     gp = max(robust, key=lambda g: float(g.gamma[g.best] * g.score[g.best]))  # type: ignore[index]
-    k = gp.best
-    assert k is not None
-    return Plan(gp.grasp, gp.group, float(gp.gamma[k]), float(gp.score[k]),
+    best = gp.best
+    assert best is not None
+    return Plan(gp.grasp, gp.group, float(gp.gamma[best]), float(gp.score[best]),
                 time.perf_counter() - t0, tuple(tried), scorer.name)
