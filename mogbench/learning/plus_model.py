@@ -58,29 +58,33 @@ class TreeEnsemble:
         leaf, so the work is the total path length, not K x T x the depth of
         the deepest tree."""
         k, t = len(x), len(self.offset) - 1
-        left, right = self._children
-        node = np.tile(self.offset[:-1], k)  # walk i = (candidate i // t, tree i % t)
-        row = np.repeat(np.arange(k), t)
-        nan_in = bool(np.isnan(x).any())
-        active = np.flatnonzero(~self.is_leaf[node])
+        feature, threshold, child, leaf, missing_right = self._walk
+        xf = np.ascontiguousarray(x, dtype=np.float64).ravel()
+        node = np.tile(self.offset[:-1].astype(np.int32), k)  # walk i = (candidate i // t, tree i % t)
+        base = np.repeat(np.arange(k, dtype=np.int64) * x.shape[1], t)  # where walk i's inputs start in xf
+        nan_in = bool(np.isnan(xf).any())
+        active = np.flatnonzero(~leaf[node])
         while active.size:
             n = node[active]
-            xv = x[row[active], self.feature[n]]
-            go_left = xv <= self.threshold[n]
+            xv = xf[base[active] + feature[n]]
+            go_right = xv > threshold[n]  # x <= threshold goes left
             if nan_in:
-                go_left = np.where(np.isnan(xv), self.missing_left[n], go_left)
-            n = np.where(go_left, left[n], right[n])
+                go_right = np.where(np.isnan(xv), missing_right[n], go_right)
+            n = child[2 * n + go_right]
             node[active] = n
-            active = active[~self.is_leaf[n]]
+            active = active[~leaf[n]]
         out = np.tile(self.baseline, (k, 1))
         np.add.at(out.T, self.tree_class, self.value[node.reshape(k, t)].T)
         return out
 
     @cached_property
-    def _children(self) -> tuple[np.ndarray, np.ndarray]:
-        """Left and right children as absolute node indices."""
+    def _walk(self) -> tuple[np.ndarray, ...]:
+        """The node arrays as the walk reads them: 32-bit indices, the two
+        children of node n at 2n (left) and 2n + 1 (right) as absolute node
+        indices, and the side a missing input takes as "goes right"."""
         root = np.repeat(self.offset[:-1], np.diff(self.offset))
-        return root + self.left, root + self.right
+        child = np.stack([root + self.left, root + self.right], axis=1).ravel().astype(np.int32)
+        return (self.feature.astype(np.int64), self.threshold, child, self.is_leaf, ~self.missing_left)
 
     def proba(self, x: np.ndarray) -> np.ndarray:
         """(K, N_CLASSES) softmax over the classes seen, 0 for the others."""
