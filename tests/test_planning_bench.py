@@ -23,6 +23,9 @@ def test_a_methods_planner_is_timed_with_its_own_walk():
     assert groups["compare_groups"] >= 1 and groups["scorer"] == "mognet-plus"
     assert groups["plans"] == plain["plans"] == 3
     assert groups["grasps_found"] == 3
+    # The planning thread's CPU time cannot exceed the wall-clock time it took.
+    for r in (plain, groups):
+        assert 0 < r["median_cpu_ms"] <= r["median_ms"] * 1.01 + 0.1
 
 
 def test_an_unknown_method_is_refused_by_name():

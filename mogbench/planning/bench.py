@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import platform
+import time
 
 import numpy as np
 
@@ -45,13 +46,15 @@ def run_bench(args: argparse.Namespace) -> dict:
         config = replace(planner.config, n_mc=args.mc, conditions=config.conditions)  # type: ignore[attr-defined]
         scorer = planner.scorer  # type: ignore[attr-defined]
     assert scorer is not None
-    times, candidates, found = [], 0, 0
+    times, cpu, candidates, found = [], [], 0, 0
     for seed in range(args.seeds):
         state = load_scene(benchmark_scene_path(seed)).state()
         rng = np.random.default_rng(seed)
         plan_grasp(state, config, scorer, rng)  # warm caches and imports
         for _ in range(args.plans_per_scene):
+            t_cpu = time.thread_time()
             plan = plan_grasp(state, config, scorer, rng)
+            cpu.append(time.thread_time() - t_cpu)
             times.append(plan.planning_time_s)
             candidates += sum(len(g.cands) for g in plan.tried)
             if plan.grasp is None:
@@ -66,6 +69,9 @@ def run_bench(args: argparse.Namespace) -> dict:
         "median_ms": round(1e3 * float(np.median(t)), 2),
         "p90_ms": round(1e3 * float(np.percentile(t, 90)), 2),
         "mean_ms": round(1e3 * float(t.mean()), 2),
+        # CPU time of the planning thread: what a plan costs whatever else the machine runs.
+        "median_cpu_ms": round(1e3 * float(np.median(cpu)), 2),
+        "p90_cpu_ms": round(1e3 * float(np.percentile(cpu, 90)), 2),
         "candidate_evaluations_per_s": round(candidates / float(t.sum())),
         "mc_condition_checks_per_s": round(candidates * config.n_mc / float(t.sum())),
         "mc_samples": config.n_mc,
