@@ -8,7 +8,6 @@ with the figure printed; the measured values are in docs/real-cell.md."""
 
 from __future__ import annotations
 
-import _thread
 import copy
 import subprocess
 import sys
@@ -108,64 +107,49 @@ def test_fault_mid_move_is_a_clean_abort_within_2_s(fault):
         assert c.ask("state")["moving"] == (not stop_sendable)
 
 
-def _ctrl_c_during_a_move() -> None:
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_ctrl_c_or_sigterm_during_a_move_stops_the_arm_within_2_s(sig):
+    """A real signal to the process mid-move, with the handlers a live session installs (``StopSignals``):
+    without them SIGINT does nothing in a process that inherited it ignored (every background job of a
+    non-interactive shell, CI included: the cause of this test's earlier failures there) and SIGTERM ends the
+    process without stopping the arm."""
+    import os
+    import signal
+
+    from mogbench.backends.real.stop_signals import StopSignals
+
     with ControllerProcess() as c:
         cfg = cell(c.host)
         ctl, rx = connect_ur_rtde(cfg)
         arm = ArmDriver(ctl, rx, cfg)
+        stop = StopSignals()
         injected: dict[str, float] = {}
 
         def interrupt() -> None:
             time.sleep(0.4)
             injected["t"] = time.monotonic()
-            _thread.interrupt_main()
+            os.kill(os.getpid(), getattr(signal, sig))
 
         th = threading.Thread(target=interrupt, daemon=True)
         th.start()
         try:
-            with pytest.raises(KeyboardInterrupt):
+            with pytest.raises(KeyboardInterrupt, match=sig):
                 arm.move(wp(0.0, 0.30, 0.10, speed=0.05))
         finally:
-            try:  # a move that ended early must not let the interrupt land outside this attempt
+            try:  # a move that ended early must not let the signal land outside this test
                 th.join()
                 time.sleep(0.05)
             except KeyboardInterrupt:
                 pass
+            stop.restore()
         stopped = time.monotonic() - injected["t"]
         arm.close()
         took = time.monotonic() - injected["t"]
-        print(f"\nCtrl-C: stopped in {stopped:.3f} s, closed in {took:.3f} s")
+        print(f"\n{sig}: stopped in {stopped:.3f} s, closed in {took:.3f} s")
         assert took < ABORT_DEADLINE_S and arm.stop_report == "stopL sent"
         state = c.ask("state")
         assert not state["moving"] and 33 in state["commands"] and state["commands"][-1] == 255
         assert 0.30 - 1e-3 > state["pose"][2] > 0.10  # stopped part-way down
-
-
-def test_ctrl_c_during_a_move_stops_the_arm_within_2_s():
-    import signal
-
-    # Ctrl-C is Python's default SIGINT handler raising KeyboardInterrupt; a library loaded by an earlier test
-    # may have replaced it, and then interrupt_main() calls that handler instead, so install the default here.
-    print(f"\nSIGINT handler before the test: {signal.getsignal(signal.SIGINT)!r}")
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        _ctrl_c_attempts()
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _ctrl_c_attempts() -> None:
-    # Up to three attempts, each with a fresh controller: in 2 of 4 full CI runs on a loaded 2-core machine the
-    # rehearsal controller's RTDE session dropped mid-move ("End of file", ur_rtde reconnecting) before the
-    # interrupt, so the move never saw it (cause not found yet). A driver that ignores Ctrl-C fails all three.
-    failures = []
-    for _ in range(3):
-        try:
-            _ctrl_c_during_a_move()
-            return
-        except (AssertionError, pytest.fail.Exception) as e:
-            failures.append(str(e).splitlines()[0] if str(e) else type(e).__name__)
-    pytest.fail("Ctrl-C during a move failed in 3 attempts: " + " | ".join(failures))
 
 
 def test_close_never_blocks_past_its_deadline_on_a_silent_controller():

@@ -30,6 +30,7 @@ from mogbench.backends.real.arm import ArmControl, ArmDriver, ArmReceive
 from mogbench.backends.real.config import CellConfig
 from mogbench.backends.real.frames import TableInBase, closing_axis_of_pose
 from mogbench.backends.real.safety import RobotStateMonitor
+from mogbench.backends.real.stop_signals import StopSignals
 from mogbench.backends.real.pick_cycle import PickCycle, observe_waypoint, plan_pick_cycle
 from mogbench.backends.real.tracking import track
 from mogbench.backends.real.urcap import GripState
@@ -110,6 +111,9 @@ class RealBackend:
         self._time = 0.0
         self._aborted: str | None = None
         self._closed = False
+        # Last, so that nothing can fail after it: a live arm stops on Ctrl-C, SIGINT and SIGTERM alike, even in
+        # a background process that inherited SIGINT ignored (stop_signals.py); close() restores the handlers.
+        self._signals = StopSignals() if mode == "live" else None
 
     # -- guards -------------------------------------------------------------------------------
     def _guard(self) -> None:
@@ -289,6 +293,8 @@ class RealBackend:
                 fn()
             except Exception as e:  # noqa: BLE001 - clean-up goes on whatever one part says
                 log.error("closing the %s failed: %s", name, e)
+        if self._signals is not None:
+            self._signals.restore()
 
     def __enter__(self) -> RealBackend:
         return self
