@@ -158,10 +158,12 @@ def test_compare_groups_is_validated_and_described():
     assert "compare_groups=2" in replace(PlannerConfig(), compare_groups=2).describe()
 
 
-def test_a_bounded_scorer_is_asked_twice_at_most_and_the_argmax_is_unchanged():
-    """``score_candidates``: an object-counting scorer (score <= group size) is
-    asked for the FIRST_BATCH candidates of largest gamma, then only for those
-    whose bound can still beat them; the grasp is the one of asking all."""
+def test_a_bounded_search_gives_the_argmax_gamma_and_score_of_computing_everything():
+    """``bounded_search``: for an object-counting scorer (score <= group size)
+    mu-MOG computes the exact gamma and the score only where they can decide
+    the argmax; the chosen grasp, its gamma and its score are those of
+    computing everything, and every gamma it did compute is the same number."""
+    from mogbench.planning.groups import create_obj_groups
     from mogbench.planning.mu_mog import FIRST_BATCH
 
     class Counting:
@@ -178,19 +180,21 @@ def test_a_bounded_scorer_is_asked_twice_at_most_and_the_argmax_is_unchanged():
             return len(group) * (0.5 + 0.5 * np.sin(7 * cands[:, 0] + 5 * cands[:, 1] + cands[:, 2]) ** 2)
 
     st = load_scene(benchmark_scene_path(2)).state()
-    groups = [g for g in __import__("mogbench.planning.groups", fromlist=["x"]).create_obj_groups(
-        st, CFG.gripper, 4) if len(g) == 2][:6]
-    asked_fewer = 0
+    groups = [g for g in create_obj_groups(st, CFG.gripper, 4) if len(g) == 2][:6]
+    saved = 0
     for g in groups:
         full, bounded = Counting(False), Counting(True)
         a = mu_mog(st, g, CFG, full, np.random.default_rng(1))
         b = mu_mog(st, g, CFG, bounded, np.random.default_rng(1))
-        assert a.best == b.best and len(full.calls) <= 1 and len(bounded.calls) <= 2
-        live = int((a.gamma > 0).sum())
-        if live > FIRST_BATCH:
-            assert bounded.calls[0] == FIRST_BATCH
-            # Every candidate left unasked could not have won: gamma * N_g^max below the best value.
-            unasked = (a.gamma > 0) & np.isnan(b.score)
-            assert np.all(a.gamma[unasked] * len(g) < a.gamma[a.best] * a.score[a.best])
-            asked_fewer += sum(bounded.calls) < live
-    assert asked_fewer, "no group had enough candidates to prune: the test does not exercise the bound"
+        assert a.best == b.best and len(full.calls) <= 1
+        if a.best is not None:
+            assert b.gamma[b.best] == a.gamma[a.best] and b.score[b.best] == a.score[a.best]
+        known = ~np.isnan(b.gamma)
+        np.testing.assert_array_equal(b.gamma[known], a.gamma[known])
+        if len(a.cands) > FIRST_BATCH and a.best is not None:
+            assert bounded.calls[0] <= FIRST_BATCH
+            # Whatever was left out could not have won: gamma * N_g^max below the best value.
+            left_out = (a.gamma > 0) & np.isnan(b.score)
+            assert np.all(a.gamma[left_out] * len(g) < a.gamma[a.best] * a.score[a.best])
+            saved += int(left_out.sum()) + int((~known).sum())
+    assert saved, "nothing was left out in any group: the test does not exercise the bound"

@@ -25,7 +25,8 @@ class GroupPlan:
     cands: np.ndarray
     """(K, 3) candidates [x, y, theta]."""
     gamma: np.ndarray
-    """(K,) probability of satisfying the necessary conditions."""
+    """(K,) probability of satisfying the necessary conditions; NaN where a
+    bounded search showed it could not decide the argmax (``bounded_search``)."""
     score: np.ndarray
     """(K,) scorer output (N_g or A_T); NaN where gamma = 0, which the scorer
     is not asked about because gamma * N_g = 0 whatever N_g is."""
@@ -46,7 +47,7 @@ class GroupPlan:
             "h_star": round(self.h_star, 6),
             "best": self.best,
             "candidates": np.round(self.cands, 6).tolist(),
-            "gamma": np.round(self.gamma, 4).tolist(),
+            "gamma": [None if v != v else v for v in np.round(self.gamma, 4).tolist()],  # NaN -> null
             "score": [None if v != v else v for v in np.round(self.score, 6).tolist()],  # NaN -> null
         }
 
@@ -119,6 +120,45 @@ def score_candidates(state: State, group: tuple[int, ...], cands: np.ndarray, ga
     return np.union1d(first, rest)
 
 
+def bounded_search(state: State, group: tuple[int, ...], cands: np.ndarray, config: PlannerConfig, scorer: Scorer,
+                   score: np.ndarray, random_state: np.random.Generator, h_star: float) -> tuple[np.ndarray, np.ndarray]:
+    """gamma and the scored candidates for an object-counting scorer (score
+    <= ``max_score_per_object`` x group size), computing only what can decide
+    the argmax of gamma * score. The cheap screen of the Monte-Carlo samples
+    (``screen_samples``) bounds every gamma from above; the exact gamma (the
+    full test on the screened samples) and the score are computed for the
+    ``FIRST_BATCH`` candidates of largest bound, then only for candidates whose
+    bound times N_g^max still reaches the best value found. The argmax, its
+    gamma and its score are those of computing everything (same samples, same
+    draws from ``random_state``); gamma is NaN where it was not needed."""
+    from mogbench.planning.necessary_conds import draw_perturbations, perturbed_conds_proba, screen_samples
+
+    pert = draw_perturbations(len(group), config, random_state)  # the draw necessary_conds_proba makes
+    mask = screen_samples(state, group, cands, config.gripper, h_star, pert)
+    bound = mask.sum(axis=1) / len(pert.d_th)
+    gamma = np.where(bound > 0, np.nan, 0.0)
+    cap = float(scorer.max_score_per_object) * len(group) * (1 + 1e-9)  # type: ignore[attr-defined]
+
+    def exact(idx: np.ndarray) -> None:
+        if len(idx):
+            gamma[idx] = perturbed_conds_proba(state, group, cands[idx], config.gripper, h_star, pert, mask=mask[idx])
+
+    order = np.flatnonzero(bound > 0)
+    order = order[np.argsort(-bound[order], kind="stable")]
+    first = np.sort(order[:FIRST_BATCH])
+    exact(first)
+    live = first[gamma[first] > 0]
+    scored = score_candidates(state, group, cands, gamma, live, scorer, score) if len(live) else live
+    found = float(np.max(gamma[scored] * score[scored])) if len(scored) else 0.0
+    rest = order[FIRST_BATCH:]
+    rest = np.sort(rest[bound[rest] * cap >= found])
+    exact(rest)
+    rest = rest[(gamma[rest] > 0) & (gamma[rest] * cap >= found)]
+    if len(rest):
+        scored = np.union1d(scored, score_candidates(state, group, cands, gamma, rest, scorer, score))
+    return gamma, scored
+
+
 def mu_mog(
     state: State,
     group: tuple[int, ...],
@@ -134,12 +174,15 @@ def mu_mog(
         empty = np.zeros((0, 3))
         return GroupPlan(group, empty, np.zeros(0), np.zeros(0), h_star, None)
     cands = gen_grasp_cands(state, group, config.gripper, config.n_points, config.n_theta, config.reachable)
-    gamma = necessary_conds_proba(state, group, cands, config, random_state, h_star=h_star)
     score = np.full(len(cands), np.nan)
-    live = np.flatnonzero(gamma > 0)
+    if getattr(scorer, "max_score_per_object", None) is not None and len(cands) > FIRST_BATCH:
+        gamma, scored = bounded_search(state, group, cands, config, scorer, score, random_state, h_star)
+    else:
+        gamma = necessary_conds_proba(state, group, cands, config, random_state, h_star=h_star)
+        live = np.flatnonzero(gamma > 0)
+        scored = score_candidates(state, group, cands, gamma, live, scorer, score) if len(live) else live
     best = None
-    if len(live):
-        scored = score_candidates(state, group, cands, gamma, live, scorer, score)
+    if len(scored):
         k = int(scored[np.argmax(gamma[scored] * score[scored])])
         if gamma[k] * score[k] > 0:
             best = k

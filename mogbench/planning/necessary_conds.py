@@ -144,6 +144,7 @@ def perturbed_conds_proba(
     h_star: float,
     pert: Perturbations,
     screen: bool = True,
+    mask: np.ndarray | None = None,
 ) -> np.ndarray:
     """(K,) gamma for the samples ``pert``.
 
@@ -152,9 +153,14 @@ def perturbed_conds_proba(
     beside the jaws. ``screen_samples`` finds those cheaply and exactly (it
     only ever rejects pairs that the full test rejects), so the band
     clipping runs on the remaining pairs only; ``screen=False`` runs it on
-    all of them, which gives the same gamma and exists to test that."""
+    all of them, which gives the same gamma and exists to test that.
+    ``mask``: the (K, S) screen already computed for these candidates (each
+    candidate's gamma depends on its own row only, so a subset of candidates
+    with its rows gives exactly their entries of the whole)."""
     k, s = len(cands), len(pert.d_th)
-    if screen:
+    if mask is not None:
+        kk, ss = np.nonzero(mask)
+    elif screen:
         kk, ss = np.nonzero(screen_samples(state, group, cands, gripper, h_star, pert))
     else:
         kk, ss = np.divmod(np.arange(k * s), s)
