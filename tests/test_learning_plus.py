@@ -197,3 +197,26 @@ def test_shipped_mognet_plus_is_registered_beyond_the_paper_and_plans():
     assert isinstance(planner.scorer, PlusScorer) and planner.scorer.model.meta["beyond_the_paper"]
     plan = planner.plan(generate_scene(1001).state(), np.random.default_rng(0))
     assert plan.grasp is not None and plan.scorer == "mognet-plus"
+
+
+def test_mognet_plus_groups_is_registered_beyond_the_paper_and_compares_groups():
+    from mogbench.methods.registry import get_method, method_names, resolve_methods
+    from mogbench.planning.mu_mog import plan_grasp
+    from mogbench.scene.generate import generate_scene
+
+    spec = get_method("mognet-plus-groups")
+    assert "mognet-plus-groups" not in method_names() and resolve_methods("all") == method_names()
+    assert spec.paper_row is None and "beyond the paper" in spec.label
+    planner = spec.make_planner()
+    plain = get_method("mognet-plus").make_planner()
+    assert planner.config.compare_groups == 1 and plain.config.compare_groups == 0
+    assert planner.scorer.model.meta == plain.scorer.model.meta  # the same shipped model
+    state = generate_scene(1001).state()
+    plan = planner.plan(state, np.random.default_rng(0))
+    # Its choice is the best gamma * E[N_g] over the groups it planned, one robust group per size.
+    robust = [g for g in plan.tried if g.best is not None]
+    assert sorted(len(g.group) for g in robust) == sorted({len(g.group) for g in robust})
+    assert plan.gamma * plan.score == pytest.approx(max(g.gamma[g.best] * g.score[g.best] for g in robust))
+    # Alg. 1 on the same state and draws takes the first robust group, the largest.
+    first = plan_grasp(state, plain.config, plain.scorer, np.random.default_rng(0))
+    assert len(first.group) == max(len(g.group) for g in robust)
