@@ -50,7 +50,11 @@ def test_invalid_experiments(file, cli, message):
 
 def test_shipped_experiment_files():
     t2 = build_experiment(load_toml(EXPERIMENTS_DIR / "table2.toml"), {})
-    assert len(t2.methods) == 5 and [s.seed for s in t2.scenes] == list(range(10))
+    from mogbench.methods.registry import BEYOND_METHOD_MODULES, method_names
+
+    # The paper's five, and one row beyond the paper (issue 13).
+    assert t2.methods[:5] == method_names() and set(t2.methods[5:]) <= set(BEYOND_METHOD_MODULES)
+    assert [s.seed for s in t2.scenes] == list(range(10))
     assert {m: t2.object_set_of(m) for m in t2.methods}["frictionless-mog"] == "low-friction"
     assert all(s.path.exists() for s in t2.scenes)
     smoke = build_experiment(load_toml(EXPERIMENTS_DIR / "smoke.toml"), {})
