@@ -73,8 +73,36 @@ def main(argv: list[str] | None = None) -> int:
     lines += [f"| {r['n_train']} | {100 * r['held_out_accuracy']:.1f} % of {r['held_out_n']} | {ci(r['pph'])} | "
               f"{ci(r['success_rate'])} | {ci(r['grasped_per_attempt'])} |" for r in rows]
     write_text_atomic(out / "pph_curve.md", "\n".join(lines) + "\n")
+    plot(rows, out / "pph_curve.png", args.data)
     print("\n".join(lines))
     return 0
+
+
+def plot(rows: list[dict], path: Path, data: str) -> None:
+    """PPH (mean and 95 % CI over the benchmark scenes) and held-out accuracy against training-set size."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = [r["n_train"] for r in rows]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    ax.errorbar(n, [r["pph"]["mean"] for r in rows], yerr=[r["pph"]["ci95"] for r in rows], marker="o", capsize=4,
+                color="tab:purple", label="MOG-Net PPH, 10 benchmark scenes (95 % CI)")
+    ax.set_xscale("log")
+    ax.set_xlabel(f"training samples (nested subsets of {Path(data).name})")
+    ax.set_ylabel("picks per hour")
+    acc = ax.twinx()
+    acc.plot(n, [100 * r["held_out_accuracy"] for r in rows], marker="s", ls="--", color="tab:gray",
+             label="held-out accuracy")
+    acc.set_ylabel("held-out accuracy [%]")
+    lines = ax.get_legend_handles_labels()[0] + acc.get_legend_handles_labels()[0]
+    ax.legend(lines, [h.get_label() for h in lines], loc="lower right", fontsize=8)
+    fig.tight_layout()
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)  # atomic: a reader never sees half a file
 
 
 if __name__ == "__main__":
