@@ -38,6 +38,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -110,11 +111,9 @@ def choose_grasp(state, groups, task: ChunkTask, rng: np.random.Generator):
 
     cfg = task.config
     if task.policy == "on-policy":
-        from mogbench.learning.scorer import load_mognet
-
         # Alg. 1's ranking (largest first, ties in the given random order) and its first robust grasp.
         ranked = sorted(groups, key=len, reverse=True)
-        plan = plan_grasp(state, cfg, load_mognet(task.scorer), rng, groups=ranked)
+        plan = plan_grasp(state, cfg, _on_policy_scorer(task.scorer), rng, groups=ranked)
         if plan.grasp is None:
             return None
         return plan.group, np.array(plan.grasp, dtype=float), plan.gamma, len(plan.tried[-1].cands)
@@ -332,13 +331,21 @@ def collect_dataset(
 
 def model_sha256(name_or_path: str) -> str:
     """The content hash of a model (a shipped name or a directory); loading it
-    first checks that it is a model this checkout can use."""
-    from mogbench.learning.modelfile import MODEL_JSON
-    from mogbench.learning.scorer import load_mognet, resolve_model_dir
-    from mogbench.loading import load_document
+    first refuses a model this checkout cannot use, naming the file."""
+    from mogbench.learning.calibration import model_content_sha
+    from mogbench.learning.scorer import resolve_model_dir
 
-    load_mognet(name_or_path)
-    return str(load_document(resolve_model_dir(name_or_path) / MODEL_JSON, "model", fmt="json")["content_sha256"])
+    _on_policy_scorer(name_or_path)
+    return str(model_content_sha(resolve_model_dir(name_or_path)))
+
+
+@lru_cache(maxsize=4)
+def _on_policy_scorer(name_or_path: str):  # noqa: ANN202
+    """The on-policy model, loaded (and its files checked) once per process,
+    not at every attempt of every scene."""
+    from mogbench.learning.scorer import load_mognet
+
+    return load_mognet(name_or_path)
 
 
 def _uncertainty():

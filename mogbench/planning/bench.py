@@ -36,8 +36,9 @@ def run_bench(args: argparse.Namespace) -> dict:
     from mogbench.scene.format import load_scene
 
     config = PlannerConfig(mu=args.mu, n_mc=args.mc, conditions=check_conditions(args.conditions, "--conditions"))
-    scorer = scorer_by_name(args.scorer, config.gripper) if args.method is None else None
-    if args.method is not None:
+    if args.method is None:
+        scorer = scorer_by_name(args.scorer, config.gripper)
+    else:
         from dataclasses import replace
 
         from mogbench.methods.registry import get_method
@@ -45,7 +46,6 @@ def run_bench(args: argparse.Namespace) -> dict:
         planner = get_method(args.method).make_planner()
         config = replace(planner.config, n_mc=args.mc, conditions=config.conditions)  # type: ignore[attr-defined]
         scorer = planner.scorer  # type: ignore[attr-defined]
-    assert scorer is not None
     times, cpu, candidates, found = [], [], 0, 0
     for seed in range(args.seeds):
         state = load_scene(benchmark_scene_path(seed)).state()

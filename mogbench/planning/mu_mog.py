@@ -80,44 +80,22 @@ class Plan:
 
 
 FIRST_BATCH = 64
-"""Candidates a bounded scorer rates first, those with the largest gamma."""
+"""Candidates whose exact gamma and score a bounded search computes first, those of largest bound."""
 
 
 def score_candidates(state: State, group: tuple[int, ...], cands: np.ndarray, gamma: np.ndarray,
-                     live: np.ndarray, scorer: Scorer, score: np.ndarray) -> np.ndarray:
-    """Fill ``score`` at the candidates that can be the argmax of gamma * score
-    and return their indices, ascending. Only candidates with gamma > 0
-    (``live``) can win: gamma * N_g = 0 otherwise. A scorer that counts
-    objects (``max_score_per_object``: score <= that times the group size,
-    e.g. an expected N_g) is asked in two batches: the ``FIRST_BATCH`` live
-    candidates with the largest gamma, then only those whose bound
-    gamma * N_g^max reaches the best value found, which nothing else can beat.
-    The argmax (ties to the lowest index) is the one of scoring them all;
-    the unasked ones stay NaN."""
-
-    def ask(idx: np.ndarray) -> None:
-        if getattr(scorer, "uses_gamma", False):  # a scorer that takes gamma as an input (mognet-plus)
-            s = np.asarray(scorer.score(state, group, cands[idx], gamma=gamma[idx]), dtype=float)
-        else:
-            s = np.asarray(scorer.score(state, group, cands[idx]), dtype=float)
-        if s.shape != idx.shape:
-            raise PlanningError(f"scorer {scorer.name!r} returned shape {s.shape} for {len(idx)} candidates")
-        score[idx] = s
-
-    per_object = getattr(scorer, "max_score_per_object", None)
-    if per_object is None or len(live) <= FIRST_BATCH:
-        ask(live)
-        return live
-    order = live[np.argsort(-gamma[live], kind="stable")]
-    first = np.sort(order[:FIRST_BATCH])
-    ask(first)
-    found = float(np.max(gamma[first] * score[first]))
-    rest = order[FIRST_BATCH:]
-    # (1 + 1e-9): an expected count can exceed N_g^max by rounding; such a tie must still be asked.
-    rest = np.sort(rest[gamma[rest] * (per_object * len(group)) * (1 + 1e-9) >= found])
-    if len(rest):
-        ask(rest)
-    return np.union1d(first, rest)
+                     idx: np.ndarray, scorer: Scorer, score: np.ndarray) -> np.ndarray:
+    """Fill ``score`` at the candidates ``idx`` (ascending) in one batched call
+    and return ``idx``. Callers ask only candidates with gamma > 0 that can
+    win: gamma * N_g = 0 otherwise, whatever N_g is."""
+    if getattr(scorer, "uses_gamma", False):  # a scorer that takes gamma as an input (mognet-plus)
+        s = np.asarray(scorer.score(state, group, cands[idx], gamma=gamma[idx]), dtype=float)
+    else:
+        s = np.asarray(scorer.score(state, group, cands[idx]), dtype=float)
+    if s.shape != idx.shape:
+        raise PlanningError(f"scorer {scorer.name!r} returned shape {s.shape} for {len(idx)} candidates")
+    score[idx] = s
+    return idx
 
 
 def bounded_search(state: State, group: tuple[int, ...], cands: np.ndarray, config: PlannerConfig, scorer: Scorer,
