@@ -40,3 +40,16 @@ def test_centres_outside_the_reachable_area_are_dropped():
     cands = gen_grasp_cands(st, (0,), G, reachable=reach)
     assert len(cands) and np.all(cands[:, 0] <= 0.0)
     assert len(gen_grasp_cands(st, (0,), G, reachable=Workspace((0.5, 0.6), (0.5, 0.6)))) == 0
+
+
+def test_farthest_point_sampling_picks_the_farthest_point_each_time():
+    from mogbench.planning.candidates import farthest_point_sampling
+
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-0.03, 0.03, (300, 2))
+    got = farthest_point_sampling(pts, 7, 25)
+    chosen = [7]
+    for _ in range(24):  # the definition, point by point
+        d = [min(float(np.hypot(*(p - pts[c]))) for c in chosen) for p in pts]
+        chosen.append(int(np.argmax(d)))
+    assert got.tolist() == chosen and len(set(chosen)) == 25

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mogbench.geometry.jaws_kernels import jaw_pair_hits
+
 
 def to_grasp_frame(
     vertices: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarray
@@ -109,26 +111,24 @@ def jaw_collisions(
     if len(vertices) == 0 or len(cands) == 0:
         return np.zeros(len(cands), dtype=bool)
     # Broad phase: a jaw can only touch objects whose bounding circle meets
-    # the jaw's; the exact test runs on those (candidate, object) pairs only.
+    # the jaw's; the exact test -- the jaw's u-interval against the object's
+    # extent in the band -- runs on those (candidate, object) pairs only,
+    # compiled (``jaws_kernels.jaw_pair_hits``).
     centre = vertices.mean(axis=1)  # (N, 2)
     radius = np.linalg.norm(vertices - centre[:, None], axis=2).max(axis=1)
     axis = np.stack([np.cos(cands[:, 2]), np.sin(cands[:, 2])], axis=1)
     offset = opening / 2 + finger_thickness / 2
     jaw_r = np.hypot(finger_thickness, pad_width) / 2
     hit = np.zeros(len(cands), dtype=bool)
+    cos_t, sin_t = np.cos(cands[:, 2]), np.sin(cands[:, 2])
     for sign in (1.0, -1.0):
         jaw = cands[:, :2] + sign * offset * axis  # (K, 2)
         dist = np.linalg.norm(jaw[:, None] - centre[None], axis=2)
         kk, nn = np.nonzero(dist <= radius[None] + jaw_r)
         if len(kk) == 0:
             continue
-        v = vertices[nn].transpose(1, 0, 2)  # (V, P, 2)
-        u, w = to_grasp_frame(v, cands[kk, 0], cands[kk, 1], cands[kk, 2])
-        lo, hi = band_extents(u, w, pad_width / 2)
-        if sign > 0:
-            pair_hit = (hi > opening / 2) & (lo < opening / 2 + finger_thickness)
-        else:
-            pair_hit = (lo < -opening / 2) & (hi > -opening / 2 - finger_thickness)
+        pair_hit = jaw_pair_hits(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(cands, dtype=float),
+                                 cos_t, sin_t, kk, nn, sign, opening, pad_width, finger_thickness)
         hit[kk[pair_hit]] = True
     return hit
 

@@ -107,6 +107,7 @@ def run_episode(spec: EpisodeSpec) -> dict:
     from mogbench.harness.backends import make_backend
     from mogbench.harness.metrics import episode_metrics
     from mogbench.methods.registry import get_method
+    from mogbench.planning import mu_mog  # noqa: F401  (loads the compiled kernels here, not in the first timed plan)
     from mogbench.scene.format import parse_scene
 
     t0 = time.perf_counter()

@@ -26,6 +26,7 @@ import numpy as np
 from mogbench.learning.calibration import count_distribution
 from mogbench.learning.extended import ExtendedSpec
 from mogbench.learning.model import MogNet
+from mogbench.learning.tree_walk import walk_trees
 
 FAMILIES = ("mlp", "gbt")
 N_CLASSES = 5
@@ -53,38 +54,29 @@ class TreeEnsemble:
     classes: np.ndarray  # (C_seen,) int64, the N_g of each raw column
 
     def raw(self, x: np.ndarray) -> np.ndarray:
-        """(K, C_seen) raw scores, all trees at once, one level per step; each
-        step moves only the (candidate, tree) walks that have not reached a
-        leaf, so the work is the total path length, not K x T x the depth of
-        the deepest tree."""
-        k, t = len(x), len(self.offset) - 1
-        feature, threshold, child, leaf, missing_right = self._walk
-        xf = np.ascontiguousarray(x, dtype=np.float64).ravel()
-        node = np.tile(self.offset[:-1].astype(np.int32), k)  # walk i = (candidate i // t, tree i % t)
-        base = np.repeat(np.arange(k, dtype=np.int64) * x.shape[1], t)  # where walk i's inputs start in xf
-        nan_in = bool(np.isnan(xf).any())
-        active = np.flatnonzero(~leaf[node])
-        while active.size:
-            n = node[active]
-            xv = xf[base[active] + feature[n]]
-            go_right = xv > threshold[n]  # x <= threshold goes left
-            if nan_in:
-                go_right = np.where(np.isnan(xv), missing_right[n], go_right)
-            n = child[2 * n + go_right]
-            node[active] = n
-            active = active[~leaf[n]]
-        out = np.tile(self.baseline, (k, 1))
-        np.add.at(out.T, self.tree_class, self.value[node.reshape(k, t)].T)
-        return out
+        """(K, C_seen) raw scores, every (candidate, tree) walk compiled
+        (``tree_walk``)."""
+        return walk_trees(np.ascontiguousarray(x, dtype=np.float64), *self._walk)
 
     @cached_property
     def _walk(self) -> tuple[np.ndarray, ...]:
-        """The node arrays as the walk reads them: 32-bit indices, the two
-        children of node n at 2n (left) and 2n + 1 (right) as absolute node
-        indices, and the side a missing input takes as "goes right"."""
-        root = np.repeat(self.offset[:-1], np.diff(self.offset))
-        child = np.stack([root + self.left, root + self.right], axis=1).ravel().astype(np.int32)
-        return (self.feature.astype(np.int64), self.threshold, child, self.is_leaf, ~self.missing_left)
+        """The node arrays as ``tree_walk.walk_trees`` reads them: each tree's
+        root and depth, and the two children of node n at 2n (left) and
+        2n + 1 (right) as absolute node indices, a leaf's both itself; the
+        side a missing input takes as "goes right"."""
+        roots = self.offset[:-1].astype(np.int64)
+        root = np.repeat(roots, np.diff(self.offset))
+        nodes = np.arange(len(self.feature))
+        leaf = self.is_leaf.astype(bool)
+        child = np.stack([np.where(leaf, nodes, root + self.left), np.where(leaf, nodes, root + self.right)], axis=1)
+        level = np.zeros(len(nodes), dtype=np.int64)  # parents precede children within a tree
+        for n in np.flatnonzero(~leaf):
+            level[child[n]] = level[n] + 1
+        depth = np.maximum.reduceat(level, roots) if len(roots) else np.zeros(0, np.int64)
+        feature = np.where(leaf, 0, self.feature).astype(np.int64)  # a leaf reads any input, then stays
+        return (roots, depth.astype(np.int64), feature, self.threshold.astype(np.float64), child.ravel().astype(np.int64),
+                ~self.missing_left.astype(bool), self.value.astype(np.float64), self.tree_class.astype(np.int64),
+                self.baseline.astype(np.float64))
 
     def proba(self, x: np.ndarray) -> np.ndarray:
         """(K, N_CLASSES) softmax over the classes seen, 0 for the others."""

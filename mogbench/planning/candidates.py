@@ -10,6 +10,7 @@ import shapely
 from mogbench.geometry.jaws import jaw_collisions
 from mogbench.geometry.polygon import pad_vertices
 from mogbench.gripper import GripperSpec
+from mogbench.jit import kernel
 from mogbench.scene.format import Workspace
 from mogbench.state import State
 
@@ -35,13 +36,27 @@ def hull_cover_points(hull: np.ndarray, n_points: int) -> np.ndarray:
     if len(grid) < n_points:
         grid = np.vstack([grid, hull, [np.asarray(poly.centroid.coords[0])]])
     centroid = np.asarray(poly.centroid.coords[0])
-    chosen = [int(np.argmin(np.linalg.norm(grid - centroid, axis=1)))]
-    d = np.linalg.norm(grid - grid[chosen[0]], axis=1)
-    for _ in range(n_points - 1):
+    first = int(np.argmin(np.linalg.norm(grid - centroid, axis=1)))
+    return grid[farthest_point_sampling(np.ascontiguousarray(grid), first, n_points)]
+
+
+@kernel("int64[::1](float64[:, ::1], int64, int64)")
+def farthest_point_sampling(points: np.ndarray, first: int, n: int) -> np.ndarray:
+    """Indices of ``n`` of ``points`` (P, 2): ``first``, then repeatedly the
+    point farthest from those chosen (the first of equals)."""
+    chosen = np.empty(n, dtype=np.int64)
+    chosen[0] = first
+    d = np.empty(len(points))
+    for i in range(len(points)):
+        dx, dy = points[i, 0] - points[first, 0], points[i, 1] - points[first, 1]
+        d[i] = np.sqrt(dx * dx + dy * dy)
+    for c in range(1, n):
         k = int(np.argmax(d))
-        chosen.append(k)
-        d = np.minimum(d, np.linalg.norm(grid - grid[k], axis=1))
-    return grid[chosen]
+        chosen[c] = k
+        for i in range(len(points)):
+            dx, dy = points[i, 0] - points[k, 0], points[i, 1] - points[k, 1]
+            d[i] = min(d[i], np.sqrt(dx * dx + dy * dy))
+    return chosen
 
 
 def gen_grasp_cands(

@@ -26,10 +26,9 @@ from mogbench.geometry.diameter import min_final_diameter_memo
 from mogbench.geometry.jaws import areas_in_jaws, band_extents, to_grasp_frame
 from mogbench.geometry.polygon import pad_vertices
 from mogbench.gripper import GripperSpec
+from mogbench.planning.conds_kernel import pass_counts, screen_mask
 from mogbench.planning.config import PlannerConfig
 from mogbench.state import State
-
-_CHUNK_ELEMENTS = 32768
 
 
 def group_vertices(state: State, group: tuple[int, ...]) -> np.ndarray:
@@ -165,24 +164,16 @@ def perturbed_conds_proba(
     else:
         kk, ss = np.divmod(np.arange(k * s), s)
     # Nominal grasp-frame coordinates, rotated by d_theta and shifted by each
-    # object's offset from the perturbed grasp centre. float32 is ample
-    # (micrometres at table scale) and halves the memory traffic; chunks of
-    # pairs keep the (V, n_o, chunk) temporaries in cache.
+    # object's offset from the perturbed grasp centre, in float32 (micrometres
+    # at table scale). The trigonometry is numpy's, the loop over pairs is
+    # compiled (``conds_kernel``).
     f32 = np.float32
-    u0, w0 = (a.astype(f32) for a in _frames(state, group, cands))  # (V, n_o, K)
-    passed = np.zeros(len(kk), dtype=bool)
-    step = max(1, _CHUNK_ELEMENTS // (len(group) * u0.shape[0]))
-    for a in range(0, len(kk), step):
-        pk, ps = kk[a : a + step], ss[a : a + step]
-        th = cands[pk, 2].astype(f32) + pert.d_th[ps]
-        c, sn = np.cos(pert.d_th[ps]), np.sin(pert.d_th[ps])
-        off = (pert.d_x[ps] - pert.d_c[ps][:, None, :]).transpose(1, 0, 2)  # (n_o, P, 2)
-        cos_t, sin_t = np.cos(th), np.sin(th)
-        u_, w_ = u0[:, :, pk], w0[:, :, pk]
-        u = u_ * c + w_ * sn + (off[..., 0] * cos_t + off[..., 1] * sin_t)
-        w = w_ * c - u_ * sn + (off[..., 1] * cos_t - off[..., 0] * sin_t)
-        passed[a : a + step] = conditions_hold(u, w, gripper, h_star)
-    return np.bincount(kk[passed], minlength=k) / s
+    u0, w0 = (np.ascontiguousarray(a, dtype=f32) for a in _frames(state, group, cands))  # (V, n_o, K)
+    th = cands[kk, 2].astype(f32) + pert.d_th[ss]
+    offset = np.ascontiguousarray(pert.d_x - pert.d_c[:, None, :])  # (S, n_o, 2)
+    counts = pass_counts(u0, w0, kk, ss, np.cos(pert.d_th), np.sin(pert.d_th), np.cos(th), np.sin(th), offset,
+                         f32(gripper.pad_width / 2), f32(gripper.max_opening / 2), f32(h_star))
+    return counts / s
 
 
 _SUPPORT_ANGLES = 512
@@ -214,23 +205,16 @@ def screen_samples(
     centres = np.array([o.centroid for o in objs])
     table = np.stack([((o.vertices - o.centroid) @ _SUPPORT_DIRS).max(axis=0) for o in objs])  # (n_o, M)
     radius = np.array([o.circumradius for o in objs])
-    table = (table + (radius * np.pi / m + eps)[:, None]).astype(np.float32).ravel()
+    table = (table + (radius * np.pi / m + eps)[:, None]).astype(np.float32)
     th = cands[:, 2, None] + pert.d_th[None]  # (K, S), float64
-    j = np.rint(th * (m / (2 * np.pi))).astype(np.int64) % m
-    rows = (np.arange(len(group)) * m)[:, None, None]
-    ext = lambda q: table[rows + (j + q) % m]  # support towards th + q * 2pi/M
-    cos_t, sin_t = np.cos(th).astype(np.float32), np.sin(th).astype(np.float32)
-    # Offset of each object's reference point from the perturbed grasp centre.
-    d = (centres[None, None] - cands[:, None, None, :2]).astype(np.float32) + (pert.d_x - pert.d_c[:, None])[None]
-    d = d.transpose(2, 0, 1, 3)  # (n_o, K, S, 2)
-    u_c = d[..., 0] * cos_t + d[..., 1] * sin_t
-    w_c = d[..., 1] * cos_t - d[..., 0] * sin_t
-    half_u, half_w = gripper.max_opening / 2, gripper.pad_width / 2
-    w_ok = (w_c + ext(m // 4) > -half_w) & (w_c - ext(-m // 4) < half_w)
-    u_hi, u_lo = u_c + ext(0), u_c - ext(m // 2)
-    ok = (w_ok & (u_hi > -half_u) & (u_lo < half_u)).all(axis=0)
-    span = np.minimum(u_hi.max(axis=0), half_u) - np.maximum(u_lo.min(axis=0), -half_u)
-    return ok & (span >= h_star)
+    j = np.rint(th * (m / (2 * np.pi))).astype(np.int64) % m  # the table's direction nearest th
+    # Each object's offset from the perturbed grasp centre is (centre - grasp
+    # centre) + (dx_i - du_c); the loop over (candidate, sample, object) is
+    # compiled (``conds_kernel.screen_mask``).
+    offset = np.ascontiguousarray(pert.d_x - pert.d_c[:, None])  # (S, n_o, 2)
+    f32 = np.float32
+    return screen_mask(centres, np.ascontiguousarray(cands), table, j, np.cos(th).astype(f32), np.sin(th).astype(f32),
+                       offset, f32(gripper.pad_width / 2), f32(gripper.max_opening / 2), f32(h_star))
 
 
 def intersection_areas(
