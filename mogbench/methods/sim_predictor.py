@@ -165,20 +165,25 @@ class SimPredictor:
         half_open = self.gripper.max_opening / 2
         per_step = self.gripper.speed_range[1] / 2 * m.opt.timestep
         still = 0
+        # Plain floats and ints in the loop (it runs ~350 times a rollout and
+        # numpy's per-call overhead is comparable to a step of this model).
+        (q0, q1), (v0, v1) = (int(i) for i in self._finger_q), (int(i) for i in self._finger_v)
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
         for k in range(self._close_steps):
-            d.ctrl[4:] = min(half_open, (k + 1) * per_step) + 0.01
+            target = min(half_open, (k + 1) * per_step) + 0.01
+            ctrl[4] = ctrl[5] = target
             mj.mj_step(m, d)
             # Both jaws at rest well short of their targets: they are
             # squeezing something and the rest of the close would only wait.
-            resting = np.abs(d.qvel[self._finger_v]).max() < STALL_SPEED_M_S
-            blocked = (d.ctrl[4:] - d.qpos[self._finger_q]).min() > STALL_LAG_M
+            resting = max(abs(float(qvel[v0])), abs(float(qvel[v1]))) < STALL_SPEED_M_S
+            blocked = min(target - float(qpos[q0]), target - float(qpos[q1])) > STALL_LAG_M
             still = still + 1 if resting and blocked else 0
             if still >= STALL_STEPS:
                 break
         if d.qpos[self._finger_q].min() > half_open - 1e-4:
             return Prediction(())  # the jaws closed on nothing: no lift needed to know
         for k in range(self._lift_steps):
-            d.ctrl[2] = z0 + LIFT_M * (k + 1) / self._lift_steps
+            ctrl[2] = z0 + LIFT_M * (k + 1) / self._lift_steps
             mj.mj_step(m, d)
         lifted = tuple(sorted(i for i, b in self._obj_z.items() if d.xpos[b][2] - start_z[i] > LIFTED_Z_M))
         return Prediction(lifted)
