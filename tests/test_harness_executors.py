@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -57,3 +58,39 @@ def test_serial_process_and_ray_agree(monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([TESTS_DIR, os.environ.get("PYTHONPATH", "")]))
     ray_results = _by_scene(run_tasks(run_episode, specs, workers=2, executor="ray"))
     assert ray_results == serial
+
+
+class _BlasThreadsPlanner:
+    """Records how many threads the BLAS may use while the episode plans."""
+
+    seen: list[int] = []
+
+    def plan(self, state, random_state):  # noqa: ANN001, ANN201
+        from test_harness_doubles import NearestPlanner
+        from threadpoolctl import threadpool_info
+
+        _BlasThreadsPlanner.seen += [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+        return NearestPlanner().plan(state, random_state)
+
+
+def _blas_spec():  # noqa: ANN202
+    from test_harness_doubles import SPEC
+
+    return replace(SPEC, name="toy-blas", factory=lambda u: _BlasThreadsPlanner())
+
+
+BLAS_SPEC = _blas_spec()
+
+
+def test_episodes_plan_with_one_blas_thread():
+    # Episodes are the unit of parallelism: a multi-threaded BLAS in each
+    # worker oversubscribes the cores and inflates measured planning time.
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    if not any(i["user_api"] == "blas" for i in threadpool_info()):
+        pytest.skip("numpy's BLAS is not visible to threadpoolctl here")
+    _BlasThreadsPlanner.seen.clear()
+    spec = replace(_specs(1)[0], method="test_harness_executors:BLAS_SPEC")
+    with threadpool_limits(limits=2, user_api="blas"):  # what a 2-core machine gives a process by default
+        run_episode(spec)
+    assert _BlasThreadsPlanner.seen and set(_BlasThreadsPlanner.seen) == {1}

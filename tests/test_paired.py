@@ -99,3 +99,21 @@ def test_paired_plot_draws(tmp_path):
     path = paired_plot(paired_table([m, s]), tmp_path / "paired.png")
     img = matplotlib.image.imread(path)
     assert img.shape[0] > 200 and img.shape[1] > 400 and np.std(img[..., :3]) > 0.05
+
+
+def test_two_runs_of_one_method_are_compared_apart_and_a_second_reference_is_refused():
+    from mogbench.harness.paired import distinct
+
+    def summary(method, values):
+        return {"method": method, "label": method.upper(),
+                "episodes": [{"scene": f"s{k}", "picks_per_hour": v, "success_rate": 50.0} for k, v in enumerate(values)]}
+
+    ref, base, other = summary("mognet", [10, 20, 30]), summary("x", [11, 21, 31]), summary("x", [15, 25, 35])
+    with pytest.raises(ResultsError, match="more than one run of 'x'"):
+        paired_table([ref, base, other])  # keyed by name, the second run would silently replace the first
+    runs = distinct([ref, base, other], ["table2", "a", "b"])
+    assert [s["method"] for s in runs] == ["mognet", "x", "x@b"] and runs[2]["label"] == "X [b]"
+    diffs = {p.b: p.mean for p in paired_table(runs, metrics=("picks_per_hour",))}
+    assert diffs == {"x": pytest.approx(-1.0), "x@b": pytest.approx(-5.0)}
+    with pytest.raises(ResultsError, match="two runs of the reference method 'mognet'"):
+        distinct([ref, base, ref], ["t", "a", "b"])

@@ -39,16 +39,18 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "markdown":
         print(table_markdown(summaries, with_paper=not args.no_paper, run_names=names))
         if args.paired:
+            from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_block
 
-            print("\n" + paired_block(summaries))
+            print("\n" + paired_block(distinct(summaries, names)))
     elif args.format == "json":
         doc: object = [{"run": str(p), "method": s["method"], "metrics": s["metrics"]}
                        for p, s in zip(paths, summaries)]
         if args.paired:
+            from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_json
 
-            doc = {"runs": doc, **paired_json(summaries)}
+            doc = {"runs": doc, **paired_json(distinct(summaries, names))}
         print(json.dumps(doc, indent=1))
     else:
         w = csv.writer(sys.stdout, lineterminator="\n")

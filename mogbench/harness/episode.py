@@ -107,6 +107,8 @@ def run_episode(spec: EpisodeSpec) -> dict:
     from mogbench.harness.backends import make_backend
     from mogbench.harness.metrics import episode_metrics
     from mogbench.methods.registry import get_method
+    from threadpoolctl import threadpool_limits
+
     from mogbench.planning import mu_mog  # noqa: F401  (loads the compiled kernels here, not in the first timed plan)
     from mogbench.scene.format import parse_scene
 
@@ -122,8 +124,14 @@ def run_episode(spec: EpisodeSpec) -> dict:
 
         recorder = EpisodeRecorder(spec.record_path, recording_id=spec.episode_id)
     try:
-        record = run_task(backend, planner, scene, spec.limits, spec.task, rngs.world, rngs.planner,
-                          on_attempt=_progress_printer(spec) if spec.progress else None, recorder=recorder)
+        # One BLAS thread: episodes are the unit of parallelism (process pool,
+        # Ray), and a multi-threaded BLAS in each of two workers on two cores
+        # made MOG-Net's MLP plans 2-7x slower in wall time than in a serial
+        # run (bench planning, p90 73 ms against 19 ms), so measured planning
+        # time -- and PPH -- depended on the neighbours. Plans are identical.
+        with threadpool_limits(limits=1, user_api="blas"):
+            record = run_task(backend, planner, scene, spec.limits, spec.task, rngs.world, rngs.planner,
+                              on_attempt=_progress_printer(spec) if spec.progress else None, recorder=recorder)
     finally:
         if recorder is not None:
             recorder.close()

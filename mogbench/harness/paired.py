@@ -105,11 +105,41 @@ def compare(sa: Mapping, sb: Mapping, metric: str, random_state: np.random.Gener
                              metric, common, random_state)
 
 
+def distinct(summaries: Sequence[Mapping], run_names: Sequence[str]) -> list[dict]:
+    """The summaries with unique ``method`` keys, which every comparison here
+    is keyed by: a method's second and later runs (another model, reading of
+    the conditions or object set) become ``method@run`` with ``[run]`` added
+    to their label. A repeated reference is an error: which run would be
+    MOG-Net's?"""
+    out: list[dict] = []
+    seen: dict[str, str] = {}
+    for s, run in zip(summaries, run_names, strict=True):
+        m = s["method"]
+        if m in seen:
+            if m == REFERENCE:
+                raise ResultsError(f"two runs of the reference method {m!r} ({seen[m]} and {run}): paired statistics "
+                                   "compare every method with one of them; give one")
+            s = {**s, "method": f"{m}@{run}", "label": f"{s.get('label', m)} [{run}]"}
+        else:
+            seen[m] = run
+        out.append(dict(s))
+    return out
+
+
+def _check_distinct(summaries: Sequence[Mapping]) -> None:
+    names = [s["method"] for s in summaries]
+    repeated = sorted({m for m in names if names.count(m) > 1})
+    if repeated:
+        raise ResultsError(f"more than one run of {', '.join(map(repr, repeated))}: paired statistics compare methods "
+                           "by name (``distinct`` tells the runs apart)")
+
+
 def paired_table(summaries: Sequence[Mapping], reference: str = REFERENCE,
                  metrics: Sequence[str] = PAIRED_METRICS, seed: int = BOOTSTRAP_SEED) -> list[PairedDifference]:
     """``reference`` against every other method, for each metric. Each
     comparison's bootstrap has its own generator from (seed, pair, metric),
     so adding a method does not change the others' intervals."""
+    _check_distinct(summaries)
     by = {s["method"]: s for s in summaries}
     if reference not in by:
         raise ResultsError(f"paired statistics compare {reference!r} with the others, but no run of it was given "
@@ -141,6 +171,7 @@ def all_pairs(summaries: Sequence[Mapping], metric: str, seed: int = BOOTSTRAP_S
 def ordering(summaries: Sequence[Mapping], metric: str, seed: int = BOOTSTRAP_SEED) -> tuple[list[str], list[PairedDifference]]:
     """Methods by decreasing mean ``metric``, and the pairs (higher, lower)
     of that order whose paired difference excludes zero."""
+    _check_distinct(summaries)
     means = {s["method"]: float(np.mean(list(per_scene(s, metric).values()))) for s in summaries}
     order = sorted(means, key=lambda m: -means[m])
     ranked = sorted(summaries, key=lambda s: order.index(s["method"]))

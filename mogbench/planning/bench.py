@@ -12,8 +12,13 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from mogbench.planning.config import PlannerConfig
+    from mogbench.planning.scorers import Scorer
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -29,11 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_bench(args: argparse.Namespace) -> dict:
-    from mogbench.paths import benchmark_scene_path
+    from threadpoolctl import threadpool_limits
+
     from mogbench.planning.config import PlannerConfig, check_conditions
-    from mogbench.planning.mu_mog import plan_grasp
     from mogbench.planning.scorers import scorer_by_name
-    from mogbench.scene.format import load_scene
 
     config = PlannerConfig(mu=args.mu, n_mc=args.mc, conditions=check_conditions(args.conditions, "--conditions"))
     if args.method is None:
@@ -46,6 +50,15 @@ def run_bench(args: argparse.Namespace) -> dict:
         planner = get_method(args.method).make_planner()
         config = replace(planner.config, n_mc=args.mc, conditions=config.conditions)  # type: ignore[attr-defined]
         scorer = planner.scorer  # type: ignore[attr-defined]
+    with threadpool_limits(limits=1, user_api="blas"):  # as in an episode (harness.episode)
+        return _bench(args, config, scorer)
+
+
+def _bench(args: argparse.Namespace, config: PlannerConfig, scorer: Scorer) -> dict:
+    from mogbench.paths import benchmark_scene_path
+    from mogbench.planning.mu_mog import plan_grasp
+    from mogbench.scene.format import load_scene
+
     times, cpu, candidates, found = [], [], 0, 0
     for seed in range(args.seeds):
         state = load_scene(benchmark_scene_path(seed)).state()
