@@ -96,6 +96,15 @@ class ResultsDir:
         for stale in self.path.rglob(".*.tmp"):
             stale.unlink(missing_ok=True)
 
+    @property
+    def label(self) -> str:
+        """The method's label, plus the model and the reading of the
+        conditions when the run replaced the method's own (``run --model``,
+        ``--conditions``), so that tables never show such a run under the
+        plain method's name."""
+        extra = [f"{k} {self.options[k]}" for k in ("model", "conditions") if self.options.get(k)]
+        return f"{self.method.label} [{', '.join(extra)}]" if extra else self.method.label
+
     def episode_path(self, spec: EpisodeSpec) -> Path:
         return self.path / "episodes" / f"{spec.file_stem}.json"
 
@@ -140,7 +149,7 @@ class ResultsDir:
             "schema": SUMMARY_SCHEMA,
             "mogbench_version": __version__,
             "method": self.method.name,
-            "label": self.method.label,
+            "label": self.label,
             "object_set": self.options["object_set"],
             "options": self.options,
             "n_episodes": len(episodes),
@@ -153,7 +162,7 @@ class ResultsDir:
             ["method", "scene", "seed", "termination", "n_objects", *METRICS],
             [[self.method.name, e["scene"], e["seed"], e["termination"], e["n_objects"], *(e[m] for m in METRICS)]
              for e in episodes]))
-        rows = [[f"{self.method.label} (mogbench)", *_flat(summary["metrics"])]]
+        rows = [[f"{self.label} (mogbench)", *_flat(summary["metrics"])]]
         if summary["paper"] is not None:
             rows.append([f"{self.method.label} (paper)", *_flat(summary["paper"])])
         write_text_atomic(self.path / "table.csv", _csv(
@@ -178,7 +187,7 @@ class ResultsDir:
         ]
         summary = {
             "schema": SUMMARY_SCHEMA, "mogbench_version": __version__, "method": self.method.name,
-            "label": self.method.label, "object_set": self.options["object_set"], "options": self.options,
+            "label": self.label, "object_set": self.options["object_set"], "options": self.options,
             "n_episodes": len(episodes), "episodes": episodes, **part, "paper": None,
         }
         write_json_atomic(self.path / SUMMARY, summary)
