@@ -34,6 +34,9 @@ def kernel(*signatures: str) -> Callable[[F], F]:
     parallelises over episodes)."""
 
     def decorate(fn: F) -> F:
-        return numba.njit(list(signatures), cache=True, nogil=True)(fn)  # type: ignore[return-value]
+        try:
+            return numba.njit(list(signatures), cache=True, nogil=True)(fn)  # type: ignore[return-value]
+        except RuntimeError:  # no writable cache location at all: compile in memory, in every process
+            return numba.njit(list(signatures), cache=False, nogil=True)(fn)  # type: ignore[return-value]
 
     return decorate
