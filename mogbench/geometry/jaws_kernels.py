@@ -2,7 +2,7 @@
 the u-extent of one polygon clipped to the pad band, and the jaw-collision
 test of (candidate, object) pairs. Same expressions, same order, same
 precision as the numpy functions (whose docstrings define them), so the
-results are identical; tests/test_jaws.py compares them."""
+results are identical; tests/test_jaws_kernels.py compares them."""
 
 from __future__ import annotations
 

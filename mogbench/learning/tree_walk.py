@@ -3,9 +3,9 @@
 Each (candidate, tree) pair descends from the tree's root to a leaf: at a
 split, x <= threshold goes left, a missing (NaN) input goes to the side
 learned in training. Leaf values are added to their class's raw score in
-tree order, the order numpy's ``np.add.at`` adds them, so the raw scores
-are those of a vectorised walk exactly (and tests/test_learning_plus.py
-compares them with scikit-learn's own predictions).
+tree order (the order of the numpy walk this replaced, so the raw scores,
+and every plan, are bit for bit what they were; tests/test_learning_plus.py
+compares the probabilities with scikit-learn's own predictions).
 
 The walk is level-synchronous and branch-free: every candidate takes one
 step of the same tree per pass, and a leaf's two children are the leaf

@@ -4,12 +4,13 @@ compiled: the inner loops of ``necessary_conds.perturbed_conds_proba``
 
 For each pair it moves the group's polygons by the sample's perturbation,
 takes each polygon's u-extent inside the pad band
-(``geometry.jaws_kernels.band_extent``), clips it to the opening, and counts the pair if every object reaches into S and the span
-h_0 reaches h*_f (``necessary_conds.conditions_hold``). The arithmetic is
-float32, in the order numpy evaluates ``perturbed_conds_proba``'s
-expressions, with the scalars cast to float32 as numpy casts Python floats
-against float32 arrays, so the counts are those of the numpy formulation
-exactly (tests/test_necessary_conds.py compares the two).
+(``geometry.jaws_kernels.band_extent``), clips it to the opening, and
+counts the pair if every object reaches into S and the span h_0 reaches
+h*_f (``necessary_conds.conditions_hold``). The arithmetic is float32, in
+the order of the numpy formulation's expressions, with the scalars cast to
+float32 as numpy casts Python floats against float32 arrays, so the counts
+are those of the numpy formulation exactly (tests/test_conds_kernel.py
+compares the two).
 """
 
 from __future__ import annotations
