@@ -116,19 +116,19 @@ def jaw_collisions(
     # compiled (``jaws_kernels.jaw_pair_hits``).
     centre = vertices.mean(axis=1)  # (N, 2)
     radius = np.linalg.norm(vertices - centre[:, None], axis=2).max(axis=1)
-    axis = np.stack([np.cos(cands[:, 2]), np.sin(cands[:, 2])], axis=1)
+    cos_t, sin_t = np.cos(cands[:, 2]), np.sin(cands[:, 2])
+    axis = np.stack([cos_t, sin_t], axis=1)
     offset = opening / 2 + finger_thickness / 2
     jaw_r = np.hypot(finger_thickness, pad_width) / 2
     hit = np.zeros(len(cands), dtype=bool)
-    cos_t, sin_t = np.cos(cands[:, 2]), np.sin(cands[:, 2])
+    polys, grasps = np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(cands, dtype=float)
     for sign in (1.0, -1.0):
         jaw = cands[:, :2] + sign * offset * axis  # (K, 2)
         dist = np.linalg.norm(jaw[:, None] - centre[None], axis=2)
         kk, nn = np.nonzero(dist <= radius[None] + jaw_r)
         if len(kk) == 0:
             continue
-        pair_hit = jaw_pair_hits(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(cands, dtype=float),
-                                 cos_t, sin_t, kk, nn, sign, opening, pad_width, finger_thickness)
+        pair_hit = jaw_pair_hits(polys, grasps, cos_t, sin_t, kk, nn, sign, opening, pad_width, finger_thickness)
         hit[kk[pair_hit]] = True
     return hit
 

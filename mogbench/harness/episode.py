@@ -103,12 +103,12 @@ def _progress_printer(spec: EpisodeSpec):
 
 def run_episode(spec: EpisodeSpec) -> dict:
     """The episode document: schema, spec, per-episode metrics and the full record."""
+    from threadpoolctl import threadpool_limits
+
     from mogbench import __version__
     from mogbench.harness.backends import make_backend
     from mogbench.harness.metrics import episode_metrics
     from mogbench.methods.registry import get_method
-    from threadpoolctl import threadpool_limits
-
     from mogbench.planning import mu_mog  # noqa: F401  (loads the compiled kernels here, not in the first timed plan)
     from mogbench.scene.format import parse_scene
 

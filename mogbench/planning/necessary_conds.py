@@ -103,6 +103,11 @@ class Perturbations(NamedTuple):
     d_x: np.ndarray
     """(S, n_o, 2) rigid translation dx_i of each group object [m]."""
 
+    def offsets(self) -> np.ndarray:
+        """(S, n_o, 2) dx_i - du_c: how far each object moves relative to the
+        perturbed grasp centre, in the table's frame (float32, contiguous)."""
+        return np.ascontiguousarray(self.d_x - self.d_c[:, None, :])
+
 
 def draw_perturbations(n_o: int, config: PlannerConfig, random_state: np.random.Generator) -> Perturbations:
     f32 = np.float32
@@ -170,8 +175,7 @@ def perturbed_conds_proba(
     f32 = np.float32
     u0, w0 = (np.ascontiguousarray(a, dtype=f32) for a in _frames(state, group, cands))  # (V, n_o, K)
     th = cands[kk, 2].astype(f32) + pert.d_th[ss]
-    offset = np.ascontiguousarray(pert.d_x - pert.d_c[:, None, :])  # (S, n_o, 2)
-    counts = pass_counts(u0, w0, kk, ss, np.cos(pert.d_th), np.sin(pert.d_th), np.cos(th), np.sin(th), offset,
+    counts = pass_counts(u0, w0, kk, ss, np.cos(pert.d_th), np.sin(pert.d_th), np.cos(th), np.sin(th), pert.offsets(),
                          f32(gripper.pad_width / 2), f32(gripper.max_opening / 2), f32(h_star))
     return counts / s
 
@@ -211,10 +215,9 @@ def screen_samples(
     # Each object's offset from the perturbed grasp centre is (centre - grasp
     # centre) + (dx_i - du_c); the loop over (candidate, sample, object) is
     # compiled (``conds_kernel.screen_mask``).
-    offset = np.ascontiguousarray(pert.d_x - pert.d_c[:, None])  # (S, n_o, 2)
     f32 = np.float32
     return screen_mask(centres, np.ascontiguousarray(cands), table, j, np.cos(th).astype(f32), np.sin(th).astype(f32),
-                       offset, f32(gripper.pad_width / 2), f32(gripper.max_opening / 2), f32(h_star))
+                       pert.offsets(), f32(gripper.pad_width / 2), f32(gripper.max_opening / 2), f32(h_star))
 
 
 def intersection_areas(

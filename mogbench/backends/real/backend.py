@@ -29,9 +29,9 @@ from mogbench.backends.base import Observation, Outcome
 from mogbench.backends.real.arm import ArmControl, ArmDriver, ArmReceive
 from mogbench.backends.real.config import CellConfig
 from mogbench.backends.real.frames import TableInBase, closing_axis_of_pose
+from mogbench.backends.real.pick_cycle import PickCycle, observe_waypoint, plan_pick_cycle
 from mogbench.backends.real.safety import RobotStateMonitor
 from mogbench.backends.real.stop_signals import StopSignals
-from mogbench.backends.real.pick_cycle import PickCycle, observe_waypoint, plan_pick_cycle
 from mogbench.backends.real.tracking import track
 from mogbench.backends.real.urcap import GripState
 from mogbench.errors import BackendError, SafetyError
