@@ -165,6 +165,9 @@ def test_tiny_bench_run_structure_and_squares_hold(tmp_path):
     assert row["config"] == "face-to-face 4-gon k=2" and row["trials"] == 2 and row["k"] == 2
     assert set(row) >= {"lifted_whole", "lifted_whole_fraction", "mean_delivered", "left_table", "failures"}
     assert f["rows_peak_speed_closing_m_s"]["n"] == 2
+    # the squeeze's deepest penetration, per pair class the squares made (read from data.contact)
+    assert set(f["rows_contact_depth_mm"]) >= {"object-object", "pad-object"}
+    assert all(0 < d["p50"] <= d["max"] < 10 for d in f["rows_contact_depth_mm"].values())
     assert "| face-to-face 4-gon k=2 |" in md.read_text()
     # two squares face to face at mu 0.5 are lifted whole (they hold in the current cell too)
     from mogbench.validation.trials import Trial, run_trial
@@ -190,3 +193,64 @@ def test_bad_options_are_refused_before_simulation():
                  ["--trials", "0"]):
         with pytest.raises(ConfigError):
             run_bench(_args(argv=argv))
+
+
+def test_off_table_causes_tell_drops_from_pushes():
+    from mogbench.validation.trials import off_table_causes
+
+    assert off_table_causes((3, 5, 8), {"lifted": [5, 9]}) == {"from the table": 2, "dropped while carried": 1}
+    assert off_table_causes((5,), {"lifted": [5]}) == {"dropped while carried": 1}
+    assert off_table_causes((), {"lifted": [5]}) == {}
+    # episode files written before the backend recorded ``lifted``
+    assert off_table_causes((1, 2), {}) == {"not recorded": 2}
+    assert off_table_causes((1,), None) == {"not recorded": 1}
+
+
+def test_contact_depth_is_the_deepest_overlap_per_pair_class():
+    import mujoco
+
+    from mogbench.validation.friction import contact_depth_mm
+
+    xml = """<mujoco><worldbody>
+      <geom name="table_top" type="box" size=".1 .1 .01" pos="0 0 -.01"/>
+      <body><freejoint/><geom name="a" type="box" size=".01 .01 .01" pos="0 0 .008"/></body>
+      <body><freejoint/><geom name="b" type="box" size=".01 .01 .01" pos=".0185 0 .01"/></body>
+    </worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    classes = {0: "table", 1: "object", 2: "object"}
+    depth = contact_depth_mm(m, d, classes)
+    assert depth["object-table"] == pytest.approx(2.0, abs=1e-3)
+    assert depth["object-object"] == pytest.approx(1.5, abs=1e-3)
+    assert "pad-object" not in depth
+
+
+def test_planner_section_pools_several_runs_and_counts_causes(tmp_path):
+    from mogbench.validation.planner import from_runs
+
+    def episode(run, left, lifted):
+        doc = {"record": {"attempts": [{
+            "index": 0, "plan": {"group": [0]}, "grasp": {"x": 0.0, "y": 0.0, "theta": 0.0},
+            "observed": [{"id": 0, "vertices": square(0.02).tolist()}, {"id": 1, "vertices": (square(0.02) + 0.1).tolist()}],
+            "outcome": {"in_box": [], "left_table": left, "extra": {"lifted": lifted}}}]}}
+        (tmp_path / run / "episodes").mkdir(parents=True)
+        (tmp_path / run / "episodes" / "seed_000.json").write_text(json.dumps(doc))
+        return tmp_path / run
+
+    a = from_runs([episode("a", [0], [0]), episode("b", [1], [0])])
+    assert [x.left_table_by_cause for x in a] == [{"dropped while carried": 1}, {"from the table": 1}]
+    assert a[0].min_in_band == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("object_set,mu", [("frictional", 0.5), ("low-friction", 0.3)])
+def test_object_table_push_holds_below_and_slides_above_its_threshold(object_set, mu):
+    from mogbench.validation.friction import push_square
+    from mogbench.validation.trials import Trial, run_trial
+
+    lay = push_square()
+    res = {f: run_trial(Trial("push", 0, lay, object_set, 60.0, trial_seed("push", 0, 0), jitter=False,
+                              control_noise=False, push_factor=f)) for f in (0.8, 1.25)}
+    assert res[0.8]["lifted_whole"] and res[0.8]["failure"] is None, res
+    assert res[0.8]["mu_used"] == {"object-table": mu}  # read from data.contact while it held
+    assert not res[1.25]["lifted_whole"] and res[1.25]["failure"].startswith("slid"), res

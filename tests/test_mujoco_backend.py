@@ -40,6 +40,7 @@ def test_isolated_prism_grasped_across_its_narrow_width_lands_in_the_box(object_
     assert out.in_box == (0,) and out.failure is None, out.to_json()
     assert out.final_opening_m == pytest.approx(0.025, abs=0.002)
     assert out.pushed == () and out.left_table == ()
+    assert out.extra["lifted"] == [0]  # held at the end of the lift
     assert b.objects_on_table() == 1
     assert [o.id for o in b.observe().state.objects] == [1]
 
@@ -235,3 +236,27 @@ def test_object_beyond_reach_is_seen_but_no_longer_counted_on_the_table():
     b.reset(far, np.random.default_rng(0))
     assert b.objects_on_table() == 1
     assert set(b.observe().state.ids) == {0, 1}  # the camera sees it; grasps must avoid it
+
+
+def test_in_band_fractions_match_the_whole_true_state():
+    """The backend rules out far objects by a bounding circle before it builds
+    outlines; the fractions must be those of every object on the table."""
+    from mogbench.geometry.jaws import in_band_area_fraction, to_grasp_frame
+    from mogbench.gripper import ROBOTIQ_2F85 as g
+    from mogbench.paths import benchmark_scene_path
+    from mogbench.scene.format import load_scene
+
+    b = MujocoBackend(uncertainty=Uncertainty.none())
+    b.reset(load_scene(benchmark_scene_path(0)), np.random.default_rng(0))
+    state = b.true_state()
+    rng = np.random.default_rng(1)
+    seen = 0
+    for o in state.objects[:12]:
+        grasp = Grasp(*(o.centroid + rng.normal(0, 0.01, 2)), float(rng.uniform(0, np.pi)))
+        near = [s for s in state.objects
+                if np.abs(to_grasp_frame(s.vertices, grasp.x, grasp.y, grasp.theta)[0]).min() <= g.max_opening / 2]
+        frac = in_band_area_fraction([s.vertices for s in near], tuple(grasp), g.pad_width)
+        expected = {str(s.id): round(float(f), 3) for s, f in zip(near, frac) if f > 0}
+        assert b._in_band_fractions(grasp) == expected
+        seen += len(expected)
+    assert seen > 12  # the grasps reach into neighbours too

@@ -87,6 +87,49 @@ def test_a_lab_s_materials_file_overrides_the_defaults(tmp_path):
     assert b.model.dof_armature[b.model.joint("left_finger").dofadr[0]] == pytest.approx(5.0)
 
 
+def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetration(tmp_path):
+    """Each pair class's time constant and impedance reach data.contact, and a
+    stiffer pair overlaps less under the same squeeze."""
+    from mogbench.validation.friction import contact_depth_mm, geom_classes
+
+    f = tmp_path / "stiff.toml"
+    f.write_text("[materials.frictional.object-object]\ncontact_timeconst_s = 0.0025\ncontact_dmax = 0.995\n"
+                 "[materials.frictional.pad-object]\ncontact_timeconst_s = 0.003\n")
+    table = materials.load_materials(f)
+    depth, used = {}, {}
+    for name, cell in (("default", None), ("stiff", table)):
+        b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=cell)
+        b.reset(Scene((square(0, CX - 0.015, mass=0.006), square(1, CX + 0.015, mass=0.006))), np.random.default_rng(0))
+        classes = geom_classes(b.model, b.h.object_geom_to_id)
+        seen: dict[str, set] = {}
+
+        def watch(d, b=b, classes=classes, seen=seen):
+            for i in range(d.ncon):
+                c = d.contact[i]
+                a, k = classes.get(int(c.geom1)), classes.get(int(c.geom2))
+                if a and k and {a, k} in ({"object"}, {"pad", "object"}):
+                    key = "object-object" if a == k else "pad-object"
+                    seen.setdefault(key, set()).add((tuple(np.round(c.solref, 6)), round(float(c.solimp[1]), 6)))
+
+        b._cell.recorder, b._cell.record_period_s = watch, 0.01
+        probe_depth = {}
+        run = b._cell.run
+
+        def run_and_measure(phase, traj, gripper=None, watch=None, stop_when=None, b=b, classes=classes, out=probe_depth):
+            r = run(phase, traj, gripper, watch=watch, stop_when=stop_when)
+            if phase == "closing":
+                out.update(contact_depth_mm(b.model, b.data, classes))
+            return r
+
+        b._cell.run = run_and_measure
+        run_pick_cycle(b._cell, Grasp(CX, CY, 0.0))
+        depth[name], used[name] = probe_depth, seen
+    assert used["default"] == {"object-object": {((0.005, 1.0), 0.99)}, "pad-object": {((0.005, 1.0), 0.99)}}
+    assert used["stiff"] == {"object-object": {((0.0025, 1.0), 0.995)}, "pad-object": {((0.003, 1.0), 0.99)}}
+    for k in ("object-object", "pad-object"):
+        assert depth["stiff"][k] < 0.8 * depth["default"][k], (k, depth)
+
+
 @pytest.mark.parametrize(
     "doc,field",
     [
@@ -97,6 +140,8 @@ def test_a_lab_s_materials_file_overrides_the_defaults(tmp_path):
         ({"frictional": {"pad-table": {"mu": 0.5}}}, "unknown pair class 'pad-table'"),
         ({"sticky": {"pad-object": {"mu": 0.5}}}, "unknown object set 'sticky'"),
         ({"frictional": {"pad-object": {"nu": 0.5}}}, "frictional.pad-object.nu"),
+        ({"frictional": {"pad-object": {"contact_timeconst_s": 0.001}}}, "frictional.pad-object.contact_timeconst_s"),
+        ({"low-friction": {"object-object": {"contact_dmax": 1.0}}}, "low-friction.object-object.contact_dmax"),
         ({"gripper": {"drive_inertia_kg": 0.0}}, "gripper.drive_inertia_kg"),
         ({"gripper": {"stiffness": 1.0}}, "gripper: expected a table with drive_inertia_kg"),
     ],

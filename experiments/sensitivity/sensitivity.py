@@ -36,14 +36,31 @@ def pair_scaled(pair_class: str, field: str, factor: float) -> dict:
     return doc
 
 
+def contact_scaled(timeconst_factor: float, softness_factor: float) -> dict:
+    """Every pair class of both sets with its contact time constant and its
+    softness 1 - dmax scaled: penetration goes with (1 - dmax) timeconst^2."""
+    doc: dict = {}
+    for name, mats in SETS.items():
+        for pc in M.PAIR_CLASSES:
+            pair = mats.pair(pc)
+            doc.setdefault(name, {})[pc] = {"contact_timeconst_s": pair.contact_timeconst_s * timeconst_factor,
+                                            "contact_dmax": 1.0 - (1.0 - pair.contact_dmax) * softness_factor}
+    return doc
+
+
 PARAMETERS = {
     "object-object edge patch": lambda f: pair_scaled("object-object", "edge_patch_m", f),
     "pad-object edge patch": lambda f: pair_scaled("pad-object", "edge_patch_m", f),
     "pad-object mu": lambda f: pair_scaled("pad-object", "mu", f),
     "object-table mu": lambda f: pair_scaled("object-table", "mu", f),
     "drive inertia": lambda f: {"gripper": {"drive_inertia_kg": M.DRIVE_INERTIA_KG * f}},
+    "contact time constant": lambda f: contact_scaled(f, 1.0),
+    "contact softness 1-dmax": lambda f: contact_scaled(1.0, f),
 }
 FACTORS = (0.5, 2.0)
+COMBINED = {"stiff contacts (time constant x0.5, 1-dmax x0.5)": contact_scaled(0.5, 0.5)}
+"""Both stiffness parameters halved together: ~0.3 mm of overlap at 60 N,
+the size a real taped edge sinks into tape and rubber (docs/mujoco.md)."""
 
 
 def toml_of(doc: dict) -> str:
@@ -87,20 +104,28 @@ def measure(name: str, materials_file: Path | None, out: Path, args: argparse.Na
                          for a in ("face-to-face", "vertex-to-face") for k in (2, 3)},
         "off_table_per_100": holds["rows_left_table_per_100_grasps"],
         "peak_speed_p90": holds["rows_peak_speed_closing_m_s"].get("p90"),
+        "depth_p50_mm": {k: v["p50"] for k, v in holds.get("rows_contact_depth_mm", {}).items()
+                         if k in ("object-object", "pad-object")},
         "ci": ci,
     }
     res_file.write_text(json.dumps(doc, indent=1))
     return doc
 
 
+def _depth(r: dict) -> str:
+    d = r.get("depth_p50_mm")
+    return f"{d.get('object-object', 0):.2f} / {d.get('pad-object', 0):.2f}" if d else "-"
+
+
 def markdown(results: list[dict]) -> str:
     methods = list(results[0]["ci"])
     holds_cols = list(results[0]["lifted_whole"])
-    head = ["variant", *holds_cols, "off table /100", "peak v p90 [m/s]", *(f"{m} PPH" for m in methods)]
+    head = ["variant", *holds_cols, "off table /100", "peak v p90 [m/s]", "overlap p50 obj-obj / pad-obj [mm]",
+            *(f"{m} PPH" for m in methods)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in results:
         cells = [r["variant"], *(f"{100 * r['lifted_whole'][c]:.0f} %" for c in holds_cols),
-                 f"{r['off_table_per_100']:.1f}", f"{r['peak_speed_p90']:.2f}",
+                 f"{r['off_table_per_100']:.1f}", f"{r['peak_speed_p90']:.2f}", _depth(r),
                  *(f"{r['ci'][m]['picks_per_hour']:.0f}" for m in methods)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -122,6 +147,11 @@ def main() -> None:
             path.write_text(toml_of(make(f)))
             results.append(measure(name, path, args.out, args))
             print(f"{name}: {results[-1]['lifted_whole']}", flush=True)
+    for name, doc in COMBINED.items():
+        path = args.out / "materials" / "stiff_contacts.toml"
+        path.write_text(toml_of(doc))
+        results.append(measure(name, path, args.out, args))
+        print(f"{name}: {results[-1]['lifted_whole']}", flush=True)
     (args.out / "sensitivity.md").write_text(markdown(results))
     print(markdown(results))
 

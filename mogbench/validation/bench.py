@@ -60,7 +60,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", default="mognet", help="planner section: method (default mognet)")
     p.add_argument("--planner-scenes", type=int, default=3, help="planner section: benchmark scenes (default 3)")
     p.add_argument("--planner-attempts", type=int, default=10, help="planner section: attempts per scene (default 10)")
-    p.add_argument("--from-run", type=Path, default=None, help="planner section: read a `mogbench run` results dir")
+    p.add_argument("--from-run", type=Path, action="append", default=None,
+                   help="planner section: read a `mogbench run` results dir (repeat to pool several runs)")
     p.add_argument("--markdown", type=Path, default=None, help="also write the tables as Markdown to this file")
     p.add_argument("--progress", action="store_true", help="print progress on stderr")
 
@@ -139,7 +140,7 @@ def _threshold_trials(args):
 
 
 def _coulomb_trials(args):
-    from .friction import DROP_FORCE_N, hanging_squares
+    from .friction import DROP_FORCE_N, hanging_squares, push_square
     from .trials import Trial, trial_seed
 
     mu = _cell_mu(args.object_set, args.materials)
@@ -153,6 +154,14 @@ def _coulomb_trials(args):
                          "predicted": "holds" if factor >= 1 else "slips"})
             trials += [Trial(cfg, i, lay, args.object_set, DROP_FORCE_N, trial_seed(cfg, i, args.seed), jitter=False)
                        for i in range(args.trials)]
+    lay = push_square()
+    for factor in (0.6, 1.5):
+        cfg = f"object-table square pushed at {factor:g} x mu m g"
+        rows.append({"config": cfg, "pair": "object-table", "object_set": args.object_set, "mu_model": mu,
+                     "mass_kg": round(lay.masses[0], 4), "grip_force_n": 0.0,
+                     "predicted": "holds" if factor < 1 else "slips"})
+        trials += [Trial(cfg, i, lay, args.object_set, args.grip_force, trial_seed(cfg, i, args.seed), jitter=False,
+                         control_noise=False, push_factor=factor) for i in range(args.trials)]
     return rows, trials
 
 
@@ -183,9 +192,32 @@ def _summary(results: list[dict]) -> dict:
         "lifted_whole_fraction": round(whole / n, 3) if n else None,
         "mean_delivered": round(float(np.mean([r["delivered"] for r in results])), 3) if n else None,
         "left_table": sum(r["left_table"] for r in results),
+        "left_table_by_cause": _causes(results),
         "failures": dict(fails.most_common(3)),
         "mu_used": {k: sorted(v) for k, v in sorted(mu_used.items())},
     }
+
+
+def _causes(results) -> dict[str, int]:
+    """Objects off the table summed by cause (``trials.off_table_causes``)."""
+    total: Counter = Counter()
+    for r in results:
+        total.update(r["left_table_by_cause"] if isinstance(r, dict) else r.left_table_by_cause)
+    return dict(sorted(total.items()))
+
+
+def _per_100(causes: dict[str, int], grasps: int) -> dict[str, float]:
+    return {k: round(100 * v / grasps, 2) for k, v in causes.items()} if grasps else {}
+
+
+def _depths(results: list[dict]) -> dict[str, dict]:
+    """Deepest contact penetration at the end of each squeeze, by pair class."""
+    by: dict[str, list[float]] = {}
+    for r in results:
+        for k, v in r["depth_mm"].items():
+            by.setdefault(k, []).append(v)
+    return {k: {"n": len(v), **{f"p{q}": round(float(np.percentile(v, q)), 3) for q in (50, 90)},
+                "max": round(max(v), 3)} for k, v in sorted(by.items())}
 
 
 def _speeds(values: list[float]) -> dict:
@@ -269,11 +301,15 @@ def run_bench(args: argparse.Namespace) -> dict:
                 figures["threshold_notes"] = parts[key][1]
     if "coulomb" in parts:
         figures["coulomb_notes"] = ["object-object: see thresholds (the wedge pair)",
-                                    "object-table: no configuration yet; one pick cycle gives it no threshold to cross"]
+                                    "object-table: no pick cycle crosses its threshold, so the square is pushed "
+                                    "along the table at its centre of mass, in a direction drawn per trial; "
+                                    "'lifted whole' there means held in place (moved < 5 mm)"]
     row_results = [r for name in parts.get("rows", {}) for r in by_cfg[name]]
     grasps = len(row_results)
     off = sum(r["left_table"] for r in row_results)
     figures["rows_left_table_per_100_grasps"] = round(100 * off / grasps, 2) if grasps else None
+    figures["rows_left_table_per_100_grasps_by_cause"] = _per_100(_causes(row_results), grasps)
+    figures["rows_contact_depth_mm"] = _depths(row_results)
     figures["rows_peak_speed_closing_m_s"] = _speeds([r["peak_speed_m_s"] for r in row_results])
 
     if "planner" in sections:
@@ -297,11 +333,11 @@ def run_bench(args: argparse.Namespace) -> dict:
 
 
 def _planner_section(args) -> dict:
-    from .planner import from_run, histograms, live
+    from .planner import from_runs, histograms, live
 
-    if args.from_run is not None:
-        attempts = from_run(args.from_run)
-        basis = f"episodes in {args.from_run}: observed state, commanded grasp"
+    if args.from_run:
+        attempts = from_runs(args.from_run)
+        basis = f"episodes in {', '.join(map(str, args.from_run))}: observed state, commanded grasp"
     else:
         if args.planner_scenes < 1 or args.planner_attempts < 1:
             raise ConfigError("--planner-scenes and --planner-attempts must be at least 1")
@@ -312,6 +348,7 @@ def _planner_section(args) -> dict:
     speeds = [a.peak_speed_m_s for a in attempts if a.peak_speed_m_s is not None]
     return {"basis": basis, **histograms(attempts),
             "left_table_per_100_grasps": round(100 * off / len(attempts), 2) if attempts else None,
+            "left_table_per_100_grasps_by_cause": _per_100(_causes(attempts), len(attempts)),
             "peak_speed_closing_m_s": _speeds(speeds)}
 
 

@@ -86,6 +86,19 @@ def contact_mu(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, st
     return out
 
 
+def contact_depth_mm(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str]) -> dict[str, float]:
+    """The deepest penetration of the contacts MuJoCo made, by pair class [mm]:
+    how far its soft contacts let the bodies overlap to carry their force."""
+    out: dict[str, float] = {}
+    for i in range(data.ncon):
+        c = data.contact[i]
+        a, b = classes.get(int(c.geom1)), classes.get(int(c.geom2))
+        k = pair_class(a, b) if a is not None and b is not None else None
+        if k is not None:
+            out[k] = max(out.get(k, 0.0), round(-1000.0 * float(c.dist), 3))
+    return out
+
+
 # --- object-object: a rectangle cut at phi -------------------------------------------------
 
 
@@ -160,3 +173,28 @@ def hanging_squares(n: int, mu_pad_object: float, factor: float, force: float = 
         heights=(0.02,) * n,
         masses=(mass,) * n,
     )
+
+
+# --- object-table: a square pushed along the table --------------------------------------------
+
+PUSH_SIDE_M = 0.03
+PUSH_S = 0.5
+"""How long the push lasts [s]: a slipping square covers metres in that time."""
+SLID_M = 0.005
+"""A square that moved more than this slid (the outcome's push threshold)."""
+
+
+def push_square(mass_kg: float | None = None, height: float = 0.02) -> RowLayout:
+    """One 30 mm acrylic square on the table, to be pushed (``trials.run_push_trial``)."""
+    s = PUSH_SIDE_M / 2
+    sq = np.array([[-s, -s], [s, -s], [s, s], [-s, s]])
+    mass = polygon_area(sq) * height * DENSITY if mass_kg is None else mass_kg
+    return RowLayout(name="pushed square", arrangement="pushed", polygons=(sq,), object_ids=(-1,), yaw=(0.0,),
+                     w=(0.0,), heights=(height,), masses=(mass,))
+
+
+def push_force(mu_object_table: float, mass_kg: float, factor: float) -> float:
+    """A horizontal force of ``factor`` times the sliding threshold mu m g [N]:
+    applied at the centre of mass of a square wider than it is tall, it
+    slides the square iff factor > 1 (it would need 1.5 m g to tip it)."""
+    return factor * mu_object_table * mass_kg * G

@@ -19,6 +19,8 @@ from mogbench.errors import ResultsError
 from mogbench.geometry.jaws import in_band_area_fraction
 from mogbench.gripper import ROBOTIQ_2F85
 
+from .trials import off_table_causes
+
 BAND_BINS = (0.0, 0.25, 0.5, 0.75, 1.0 + 1e-9)
 
 
@@ -30,6 +32,8 @@ class PlannedAttempt:
     """Smallest in-band area fraction among the group's objects."""
     left_table: int
     peak_speed_m_s: float | None
+    left_table_by_cause: dict[str, int]
+    """``trials.off_table_causes``: from the table / dropped while carried."""
 
 
 def _attempt(group: list[int], outlines: dict[int, np.ndarray], grasp, outcome: dict,
@@ -38,8 +42,14 @@ def _attempt(group: list[int], outlines: dict[int, np.ndarray], grasp, outcome: 
     if missing:
         raise ResultsError(f"{where}: group objects {missing} are not in the attempt's state")
     frac = in_band_area_fraction([outlines[g] for g in group], grasp, ROBOTIQ_2F85.pad_width)
+    left = outcome.get("left_table", ())
     return PlannedAttempt(len(group), len(set(outcome.get("in_box", ()))), float(frac.min()) if len(frac) else 0.0,
-                          len(outcome.get("left_table", ())), peak)
+                          len(left), peak, off_table_causes(left, outcome.get("extra")))
+
+
+def from_runs(run_dirs: list[Path]) -> list[PlannedAttempt]:
+    """Executed attempts of every episode of every run in ``run_dirs``."""
+    return [a for d in run_dirs for a in from_run(d)]
 
 
 def from_run(run_dir: Path) -> list[PlannedAttempt]:

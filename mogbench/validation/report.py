@@ -17,6 +17,14 @@ def _speed(s: dict) -> str:
     return f"p50 {s['p50']:.3f}  p90 {s['p90']:.3f}  p99 {s['p99']:.3f}  max {s['max']:.3f} m/s (n={s['n']})"
 
 
+def _causes(c: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in c.items()) or "none"
+
+
+def _depth(d: dict) -> str:
+    return "; ".join(f"{k} p50 {v['p50']:.2f} p90 {v['p90']:.2f} max {v['max']:.2f} mm" for k, v in d.items()) or "-"
+
+
 def text_lines(f: dict) -> dict:
     """Label -> aligned line, for the generic ``bench`` printer."""
     out: dict[str, str] = {"object set / grip force": f"{f['object_set']} / {f['grip_force_n']:g} N"}
@@ -32,12 +40,17 @@ def text_lines(f: dict) -> dict:
     for n in f.get("threshold_notes", []):
         out[f"note: {n.split(':')[0]}"] = n.split(":", 1)[1].strip()
     for r in f.get("coulomb", []):
-        out[r["config"]] = (f"mass {r['mass_kg']:.3f} kg at {r['grip_force_n']:g} N, predicted {r['predicted']:<5} "
-                            f"lifted whole {_pct(r)}  agrees {100 * r['agrees_with_prediction']:.0f} %")
+        load = "pushed" if r["pair"] == "object-table" else f"at {r['grip_force_n']:g} N"
+        out[r["config"]] = (f"mass {r['mass_kg']:.3f} kg {load}, predicted {r['predicted']:<5} "
+                            f"{'held' if r['pair'] == 'object-table' else 'lifted whole'} {_pct(r)}  "
+                            f"agrees {100 * r['agrees_with_prediction']:.0f} %")
     for n in f.get("coulomb_notes", []):
         out[f"coulomb: {n.split(':')[0]}"] = n.split(":", 1)[1].strip()
     if "rows_left_table_per_100_grasps" in f and f.get("rows"):
-        out["rows: off the table per 100 grasps"] = f"{f['rows_left_table_per_100_grasps']}  (target <= 1)"
+        out["rows: off the table per 100 grasps"] = (
+            f"{f['rows_left_table_per_100_grasps']}  (target <= 1); by cause: "
+            f"{_causes(f['rows_left_table_per_100_grasps_by_cause'])}")
+        out["rows: deepest contact penetration"] = _depth(f["rows_contact_depth_mm"])
         out["rows: peak object speed closing"] = _speed(f["rows_peak_speed_closing_m_s"])
     p = f.get("planner")
     if p:
@@ -47,7 +60,8 @@ def text_lines(f: dict) -> dict:
         for b in p["by_min_in_band_fraction"]:
             out[f"planner in-band {b['min_in_band']} size {b['group_size']}"] = (
                 f"{b['attempts']} attempts, mean delivered {b['mean_delivered']:.2f}, all delivered {b['all_delivered']}")
-        out["planner: off the table per 100 grasps"] = f"{p['left_table_per_100_grasps']}  (target <= 1)"
+        out["planner: off the table per 100 grasps"] = (
+            f"{p['left_table_per_100_grasps']}  (target <= 1); by cause: {_causes(p['left_table_per_100_grasps_by_cause'])}")
         out["planner: peak object speed closing"] = _speed(p["peak_speed_closing_m_s"])
     for name, t in f.get("targets", {}).items():
         extra = f"  below: {', '.join(t['below_target'])}" if t.get("below_target") else ""
@@ -64,8 +78,10 @@ def markdown(f: dict) -> str:
         for r in f["rows"]:
             lines.append(f"| {r['config']} | {_pct(r)} | {r['mean_delivered']:.2f} / {r['k']} | {r['left_table']} | "
                          f"{_fail(r) or '-'} | {'; '.join(r['notes']) or 'as drawn'} |")
-        lines += ["", f"Off the table per 100 row grasps: {f['rows_left_table_per_100_grasps']} (target <= 1). "
-                  f"Peak object speed while closing: {_speed(f['rows_peak_speed_closing_m_s'])}.", ""]
+        lines += ["", f"Off the table per 100 row grasps: {f['rows_left_table_per_100_grasps']} (target <= 1; by cause: "
+                  f"{_causes(f['rows_left_table_per_100_grasps_by_cause'])}). "
+                  f"Peak object speed while closing: {_speed(f['rows_peak_speed_closing_m_s'])}. "
+                  f"Deepest contact penetration at the end of the squeeze: {_depth(f['rows_contact_depth_mm'])}.", ""]
     if f.get("thresholds"):
         lines += ["| wedge pair | phi | phi* | predicted | lifted whole | agrees | mu used (pad-object, object-object) |",
                   "|---|---|---|---|---|---|---|"]
@@ -96,7 +112,8 @@ def markdown(f: dict) -> str:
         for b in p["by_min_in_band_fraction"]:
             lines.append(f"| {b['min_in_band']} | {b['group_size']} | {b['attempts']} | {b['mean_delivered']:.2f} | "
                          f"{b['all_delivered']} |")
-        lines += ["", f"Off the table per 100 planner grasps: {p['left_table_per_100_grasps']} (target <= 1). "
+        lines += ["", f"Off the table per 100 planner grasps: {p['left_table_per_100_grasps']} (target <= 1; by cause: "
+                  f"{_causes(p['left_table_per_100_grasps_by_cause'])}). "
                   f"Peak object speed while closing: {_speed(p['peak_speed_closing_m_s'])}.", ""]
     if f.get("targets"):
         lines += ["| target | met |", "|---|---|"]

@@ -20,7 +20,7 @@ from mogbench.backends.base import Uncertainty
 from mogbench.grasp import Grasp
 from mogbench.scene.format import Scene, SceneObject, check_no_overlaps
 
-from .friction import contact_mu, geom_classes
+from .friction import contact_depth_mm, contact_mu, geom_classes
 from .rows import MAX_GAP_M, MAX_W_OFFSET_M, MAX_YAW_OFFSET_RAD, RowLayout, place
 
 ROW_XY = (0.0, 0.0)
@@ -33,13 +33,14 @@ layout, so state noise plays no part."""
 class ClosingProbe:
     """Peak linear speed of any object while the jaws close (the 'closing'
     phases of the pick cycle), sampled every simulation step through the
-    cell's recorder hook, and the friction MuJoCo used in each pair class at
-    the end of the squeeze. Installed on a backend after reset; the pick
+    cell's recorder hook, and the friction MuJoCo used in each pair class and
+    the deepest penetration of each at the end of the squeeze. Installed on a backend after reset; the pick
     cycle itself is untouched."""
 
     def __init__(self, backend) -> None:
         self.peak = 0.0
         self.mu_used: dict[str, float] = {}
+        self.depth_mm: dict[str, float] = {}
         cell = backend._cell
         h = backend.h
         self._dof = np.array([h.object_dof[i] for i in h.object_ids])[:, None] + np.arange(3)
@@ -65,6 +66,7 @@ class ClosingProbe:
             finally:
                 cell.recorder, cell.record_period_s, cell._next_record = saved[0], saved[1], next_saved[0]
                 self.mu_used.update(contact_mu(backend.model, backend.data, self._classes))
+                self.depth_mm = contact_depth_mm(backend.model, backend.data, self._classes)
 
         cell.run = run_closing
 
@@ -73,6 +75,23 @@ def peak_closing_speed(outcome, probe: ClosingProbe) -> float:
     """The backend's own figure once it reports one, else the probe's."""
     v = (outcome.extra or {}).get("peak_object_speed_closing_m_s")
     return float(probe.peak if v is None else v)
+
+
+OFF_TABLE_CAUSES = ("from the table", "dropped while carried", "not recorded")
+
+
+def off_table_causes(left_table, extra: dict | None) -> dict[str, int]:
+    """Objects that left the table, by how: held at the end of the lift and
+    then lost on the way to the box ("dropped while carried"), or never
+    lifted, so pushed or launched off the table top while the jaws came down,
+    closed or lifted ("from the table"). Episode files written before the
+    backend recorded ``lifted`` give "not recorded"."""
+    left = {int(i) for i in left_table}
+    lifted = (extra or {}).get("lifted")
+    if lifted is None:
+        return {"not recorded": len(left)} if left else {}
+    out = {"from the table": len(left - set(lifted)), "dropped while carried": len(left & set(lifted))}
+    return {k: v for k, v in out.items() if v}
 
 
 @dataclass(frozen=True)
@@ -89,6 +108,10 @@ class Trial:
     control_noise: bool = True
     materials: str | None = None
     """A materials file (for sensitivity studies); None: the defaults."""
+    push_factor: float | None = None
+    """None: one grasp through the pick cycle. A number: no grasp; the row's
+    single prism is pushed along the table at this multiple of its sliding
+    threshold (``run_push_trial``)."""
 
 
 def trial_seed(config: str, index: int, base_seed: int) -> int:
@@ -121,6 +144,9 @@ def draw_scene(layout: RowLayout, rng: np.random.Generator | None) -> Scene:
 def run_trial(t: Trial) -> dict:
     from mogbench.backends.mujoco.backend import MujocoBackend
 
+    if t.push_factor is not None:
+        return run_push_trial(t)
+
     rng = np.random.default_rng(t.seed)
     scene = draw_scene(t.layout, rng if t.jitter else None)
     noise = PAPER_CONTROL_NOISE if t.control_noise else Uncertainty.none()
@@ -140,9 +166,51 @@ def run_trial(t: Trial) -> dict:
         "lifted_whole": len(set(out.in_box)) == t.layout.k,
         "delivered": len(set(out.in_box)),
         "left_table": len(out.left_table),
+        "left_table_by_cause": off_table_causes(out.left_table, out.extra),
         "failure": out.failure,
         "peak_speed_m_s": round(peak_closing_speed(out, probe), 4),
         "mu_used": probe.mu_used,
+        "depth_mm": probe.depth_mm,
+    }
+
+
+def run_push_trial(t: Trial) -> dict:
+    """The object-table pair's Coulomb test: a prism at rest on the table,
+    pushed horizontally at its centre of mass in a direction drawn from the
+    trial's generator, at ``push_factor`` times mu_object-table m g (mu read
+    from the compiled world) for PUSH_S. "lifted_whole" here means held in
+    place: it moved less than SLID_M."""
+    from mogbench.backends.mujoco.backend import MujocoBackend
+    from mogbench.backends.mujoco.materials import load_materials
+
+    from .friction import PUSH_S, SLID_M, pair_mu, push_force
+
+    rng = np.random.default_rng(t.seed)
+    scene = draw_scene(t.layout, None)
+    table = load_materials(t.materials) if t.materials else None
+    backend = MujocoBackend(object_set=t.object_set, uncertainty=Uncertainty.none(), materials_table=table)
+    try:
+        backend.reset(scene, rng)
+        m, d, h = backend.model, backend.data, backend.h
+        body, geom = h.object_body[0], next(iter(h.object_geom_to_id))
+        mu = pair_mu(m, geom, m.geom("table_top").id)
+        heading = rng.uniform(0.0, 2 * math.pi)
+        f = push_force(mu, float(m.body_subtreemass[body]), t.push_factor)
+        start = d.xpos[body, :2].copy()
+        d.xfrc_applied[body, :2] = (f * math.cos(heading), f * math.sin(heading))  # also wakes the body
+        peak = 0.0
+        for _ in range(round(PUSH_S / m.opt.timestep)):
+            mujoco.mj_step(m, d)
+            peak = max(peak, float(np.linalg.norm(d.qvel[h.object_dof[0]:h.object_dof[0] + 3])))
+        moved = float(np.linalg.norm(d.xpos[body, :2] - start))
+        classes = geom_classes(m, h.object_geom_to_id)
+        used = contact_mu(m, d, classes) if moved <= SLID_M else {"object-table": round(mu, 4)}
+    finally:
+        backend.close()
+    return {
+        "config": t.config, "index": t.index, "lifted_whole": moved <= SLID_M, "delivered": 0, "left_table": 0,
+        "left_table_by_cause": {}, "failure": None if moved <= SLID_M else f"slid {1000 * moved:.0f} mm",
+        "peak_speed_m_s": round(peak, 4), "mu_used": used, "depth_mm": {},
     }
 
 

@@ -92,6 +92,8 @@ class MujocoBackend:
             self._local[o.id] = np.vstack(
                 [np.column_stack([loc, np.full(len(loc), z)]) for z in (-o.height / 2, o.height / 2)]
             )
+        # bounding radius about the body origin (the centroid), toppled or not
+        self._radius = {i: float(np.linalg.norm(v, axis=1).max()) for i, v in self._local.items()}
         self._pose_bodies = {"table": model.body("table").id, "box": model.body("box").id}
         self._pose_bodies.update({f"obj_{i}": handles.object_body[i] for i in handles.object_ids})
         self._pose_bodies.update({n: model.body(n).id for n in ARM_LINKS})
@@ -152,6 +154,7 @@ class MujocoBackend:
         extra["phases"] = [(name, round(t - t0, 4)) for name, t in log.phases]
         extra["peak_object_speed_closing_m_s"] = round(log.peak_object_speed_closing_m_s, 4)
         extra["in_band_area_fraction"] = band
+        extra["lifted"] = [int(i) for i in log.lifted]  # held at the end of the lift: drops are told from pushes
         if log.grasp_status is not None:
             extra["gripper_status"] = log.grasp_status.name.lower()
         if log.abort is not None and log.abort.kind == "unstable":
@@ -206,19 +209,19 @@ class MujocoBackend:
         pushed beyond reach are included: the camera sees them and grasps
         must not land on them."""
         self._require()
-        objs = []
-        for oid in self._on_table_ids(TABLE_AREA):
-            b = self.h.object_body[oid]
-            r = self.data.xmat[b].reshape(3, 3)
-            pts = self._local[oid] @ r.T + self.data.xpos[b]
-            if r[2, 2] > 0.999:  # upright: the bottom face is the outline
-                outline = pts[: len(pts) // 2, :2]
-            else:
-                from shapely import MultiPoint
+        return State(tuple(self._object_state(oid) for oid in self._on_table_ids(TABLE_AREA)))
 
-                outline = np.asarray(MultiPoint(pts[:, :2]).convex_hull.exterior.coords)[:-1]
-            objs.append(ObjectState(oid, outline))
-        return State(tuple(objs))
+    def _object_state(self, oid: int) -> ObjectState:
+        """Object ``oid``'s outline on the table from its pose (a toppled one:
+        the convex hull of its projected prism)."""
+        b = self.h.object_body[oid]
+        r = self.data.xmat[b].reshape(3, 3)
+        pts = self._local[oid] @ r.T + self.data.xpos[b]
+        if r[2, 2] > 0.999:  # upright: the bottom face is the outline
+            return ObjectState(oid, pts[: len(pts) // 2, :2])
+        from shapely import MultiPoint
+
+        return ObjectState(oid, np.asarray(MultiPoint(pts[:, :2]).convex_hull.exterior.coords)[:-1])
 
     def body_poses(self) -> Poses:
         """World pose (pos, quat w-x-y-z) of the table, box, objects, arm links and gripper."""
@@ -275,11 +278,19 @@ class MujocoBackend:
         from mogbench.geometry.jaws import in_band_area_fraction, to_grasp_frame
         from mogbench.gripper import ROBOTIQ_2F85 as g
 
-        state = self.true_state()
-        # only objects with a vertex between the open jaws can be squeezed
-        near = [o for o in state.objects
-                if np.abs(to_grasp_frame(o.vertices, executed.x, executed.y, executed.theta)[0]).min()
-                <= g.max_opening / 2]
+        # Only objects with a vertex between the open jaws can be squeezed. A
+        # bounding circle first rules out most of the table (the outlines of
+        # 58 objects cost more than the rest of the bookkeeping of an attempt).
+        h = self.h
+        ids = self._on_table_ids(TABLE_AREA)
+        pos = self.data.xpos[[h.object_body[i] for i in ids], :2]
+        u = (pos[:, 0] - executed.x) * math.cos(executed.theta) + (pos[:, 1] - executed.y) * math.sin(executed.theta)
+        reach = np.array([self._radius[i] for i in ids])
+        near = []
+        for oid in (i for i, ui, ri in zip(ids, u, reach) if abs(ui) - ri <= g.max_opening / 2 + 1e-6):
+            o = self._object_state(oid)
+            if np.abs(to_grasp_frame(o.vertices, executed.x, executed.y, executed.theta)[0]).min() <= g.max_opening / 2:
+                near.append(o)
         frac = in_band_area_fraction([o.vertices for o in near], tuple(executed), g.pad_width)
         return {str(o.id): round(float(f), 3) for o, f in zip(near, frac) if f > 0}
 

@@ -66,6 +66,7 @@ def run_bench(args: argparse.Namespace) -> dict:
     from mogbench.backends.mujoco.materials import load_materials
 
     table = load_materials(args.materials) if getattr(args, "materials", None) else None
+    import mogbench.geometry.jaws  # noqa: F401  (loads its compiled kernels here, not inside the first timed pick)
     backend = MujocoBackend(object_set=args.objects, uncertainty=Uncertainty.none(), materials_table=table)
     wall_exec = cpu_exec = wall_reset = robot = 0.0
     picks = in_box = failures = 0

@@ -25,7 +25,8 @@ and carry the set's object-object values (equal priority, equal values, so
 MuJoCo's max rule returns them); pads, table and box have priority 3, so a
 pad-object or table-object contact takes the pad's or table's friction,
 condim, solref and solimp, which the world builder sets to the pair's values
-for the object set in use. ``tests/test_mujoco_materials.py`` reads the
+for the object set in use (solref and solimp from the pair's contact time
+constant and impedance: how stiff the contact is). ``tests/test_mujoco_materials.py`` reads the
 friction MuJoCo actually used per pair class from ``data.contact``.
 
 Sources are given per value in ``DEFAULT_MATERIALS``; every value can be
@@ -49,10 +50,22 @@ OBJECT_PRIORITY = 2
 SURFACE_PRIORITY = 3
 """Geom priority of pads, table and box: above the objects, so their pair values win."""
 
-CONTACT_SOLREF = (0.005, 1.0)
-"""Contact time constant 5 ms with critical damping: 20 mm prisms squeezed at
-235 N sink 0.4 mm into each pad (measured: 9.2 mm opening on a 10 mm block)."""
-CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+CONTACT_TIMECONST_S = 0.005
+"""MuJoCo's contact time constant (solref[0], critically damped): the time
+scale on which a soft contact removes a penetration."""
+CONTACT_DMAX = 0.99
+"""MuJoCo's contact impedance at depth (solimp[1]): the share of the force
+the contact carries rigidly. Penetration at a given force scales with
+(1 - dmax) * timeconst^2 / mass: with 5 ms and 0.99, 6-24 g prisms squeezed
+at 60 N overlap their neighbours by ~2.6 mm and the pads by ~1-2 mm (`bench
+holds`, "deepest contact penetration"); a real taped edge sinks ~0.1-0.25 mm
+into tape and rubber pads take ~0.2-0.5 mm (docs/mujoco.md, "Contact
+stiffness"). A materials file may set both per pair class."""
+CONTACT_SOLIMP_D0 = 0.95
+CONTACT_SOLIMP_WIDTH_M = 0.001
+TIMECONST_RANGE_S = (0.002, 0.05)
+"""2 ms is twice the 1 ms grasp step: MuJoCo raises shorter ones to that anyway."""
+DMAX_RANGE = (0.95, 0.9999)
 
 GRIP_FORCE_N = 60.0
 """Default grip force [N], inside the 2F-85's 20-235 N; a moderate setting
@@ -66,6 +79,17 @@ class PairMaterial:
     mu: float
     edge_patch_m: float
     source: str = ""
+    contact_timeconst_s: float = CONTACT_TIMECONST_S
+    contact_dmax: float = CONTACT_DMAX
+
+    @property
+    def solref(self) -> tuple[float, float]:
+        """MuJoCo's (time constant, damping ratio): critically damped."""
+        return (self.contact_timeconst_s, 1.0)
+
+    @property
+    def solimp(self) -> tuple[float, float, float, float, float]:
+        return (CONTACT_SOLIMP_D0, self.contact_dmax, CONTACT_SOLIMP_WIDTH_M, 0.5, 2.0)
 
     @property
     def friction(self) -> tuple[float, float, float]:
@@ -223,8 +247,13 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
                     pair = replace(pair, mu=_number(f, value, MU_RANGE))
                 elif key == "edge_patch_m":
                     pair = replace(pair, edge_patch_m=_number(f, value, PATCH_RANGE_M))
+                elif key == "contact_timeconst_s":
+                    pair = replace(pair, contact_timeconst_s=_number(f, value, TIMECONST_RANGE_S))
+                elif key == "contact_dmax":
+                    pair = replace(pair, contact_dmax=_number(f, value, DMAX_RANGE))
                 else:
-                    raise ConfigError(f"{f}: unknown field; choose mu, edge_patch_m or source")
+                    raise ConfigError(
+                        f"{f}: unknown field; choose mu, edge_patch_m, contact_timeconst_s, contact_dmax or source")
             current = replace(current, **{field_name: pair})
         out[set_name] = current
     return CellMaterials(out, inertia)

@@ -47,6 +47,10 @@ fell off the table can slide that far, and flagging it would fail every later
 attempt of the episode."""
 
 
+_BLOWUP_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+_OVERFLOW_WARNINGS = (mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL)
+
+
 class PickAborted(Exception):
     """A phase stopped the attempt; ``reason`` says why."""
 
@@ -109,6 +113,8 @@ class Cell:
         self.obj_qpos = np.array([handles.object_qpos[i] for i in handles.object_ids])
         self.obj_dof = np.array([handles.object_dof[i] for i in handles.object_ids])
         self._obj_lin_dof = self.obj_dof[:, None] + np.arange(3) if len(self.obj_dof) else np.zeros((0, 3), int)
+        self._obj_vel_idx = self.obj_dof[:, None] + np.arange(6) if len(self.obj_dof) else np.zeros((0, 6), int)
+        self._obj_pos_idx = self.obj_qpos[:, None] + np.arange(3) if len(self.obj_qpos) else np.zeros((0, 3), int)
 
     @contextlib.contextmanager
     def timestep(self, dt: float) -> Iterator[float]:
@@ -179,21 +185,23 @@ class Cell:
 
     def _check_sane(self, phase: str) -> None:
         d = self.data
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        # one reduction each over the whole state: a NaN or inf anywhere makes the sum non-finite
+        if not (math.isfinite(float(d.qpos.sum())) and math.isfinite(float(d.qvel.sum()))):
             raise PickAborted(f"simulation unstable during {phase}: NaN in the state", "unstable")
-        for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL):
-            if d.warning[w].number > 0:
+        warning = d.warning
+        for w in _BLOWUP_WARNINGS:
+            if warning[w].number > 0:
                 raise PickAborted(f"simulation unstable during {phase}: MuJoCo warning {w.name}", "unstable")
-        for w in (mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL):
-            if d.warning[w].number > 0:
+        for w in _OVERFLOW_WARNINGS:
+            if warning[w].number > 0:
                 raise PickAborted(f"simulation overflow during {phase}: MuJoCo warning {w.name}", "unstable")
         if len(self.obj_dof):
-            v = d.qvel[self.obj_dof[:, None] + np.arange(6)]
-            p = d.qpos[self.obj_qpos[:, None] + np.arange(3)]
+            v = d.qvel[self._obj_vel_idx]
+            p = d.qpos[self._obj_pos_idx]
             bad = (
-                (np.linalg.norm(v[:, :3], axis=1) > MAX_OBJECT_SPEED)
+                (np.einsum("ij,ij->i", v[:, :3], v[:, :3]) > MAX_OBJECT_SPEED**2)
                 | (np.abs(v[:, 3:]).max(axis=1) > MAX_OBJECT_SPIN)
-                | ((np.linalg.norm(p, axis=1) > WORLD_RADIUS) & (p[:, 2] > FLOOR_Z + 0.05))
+                | ((np.einsum("ij,ij->i", p, p) > WORLD_RADIUS**2) & (p[:, 2] > FLOOR_Z + 0.05))
             )
             if bad.any():
                 oid = self.h.object_ids[int(np.argmax(bad))]

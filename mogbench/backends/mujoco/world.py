@@ -188,8 +188,8 @@ def add_prisms(
         g.friction = list(pair.friction)
         g.priority = materials.OBJECT_PRIORITY
         g.condim = pair.condim
-        g.solref = list(materials.CONTACT_SOLREF)
-        g.solimp = list(materials.CONTACT_SOLIMP)
+        g.solref = list(pair.solref)
+        g.solimp = list(pair.solimp)
         g.contype, g.conaffinity = 2, 1 | 2 | 4
         g.rgba = list(colours.get(o.id, PALETTE[o.id % len(PALETTE)]))
         g.material = "matte"
@@ -202,8 +202,8 @@ def _set_surface(g: mujoco.MjsGeom, pair: materials.PairMaterial) -> None:
     g.friction = list(pair.friction)
     g.condim = pair.condim
     g.priority = materials.SURFACE_PRIORITY
-    g.solref = list(materials.CONTACT_SOLREF)
-    g.solimp = list(materials.CONTACT_SOLIMP)
+    g.solref = list(pair.solref)
+    g.solimp = list(pair.solimp)
 
 
 def _add_static_box(
