@@ -233,14 +233,14 @@ def test_planner_section_pools_several_runs_and_counts_causes(tmp_path):
         doc = {"record": {"attempts": [{
             "index": 0, "plan": {"group": [0]}, "grasp": {"x": 0.0, "y": 0.0, "theta": 0.0},
             "observed": [{"id": 0, "vertices": square(0.02).tolist()}, {"id": 1, "vertices": (square(0.02) + 0.1).tolist()}],
-            "outcome": {"in_box": [], "left_table": left, "extra": {"lifted": lifted}}}]}}
+            "outcome": {"in_box": [], "left_table": left, "extra": {"lifted": lifted, "peak_object_speed_closing_m_s": 0.25}}}]}}
         (tmp_path / run / "episodes").mkdir(parents=True)
         (tmp_path / run / "episodes" / "seed_000.json").write_text(json.dumps(doc))
         return tmp_path / run
 
     a = from_runs([episode("a", [0], [0]), episode("b", [1], [0])])
     assert [x.left_table_by_cause for x in a] == [{"dropped while carried": 1}, {"from the table": 1}]
-    assert a[0].min_in_band == pytest.approx(1.0)
+    assert a[0].min_in_band == pytest.approx(1.0) and a[0].peak_speed_m_s == 0.25  # the backend keeps it in extra
 
 
 @pytest.mark.parametrize("object_set,mu", [("frictional", 0.5), ("low-friction", 0.3)])
@@ -254,3 +254,12 @@ def test_object_table_push_holds_below_and_slides_above_its_threshold(object_set
     assert res[0.8]["lifted_whole"] and res[0.8]["failure"] is None, res
     assert res[0.8]["mu_used"] == {"object-table": mu}  # read from data.contact while it held
     assert not res[1.25]["lifted_whole"] and res[1.25]["failure"].startswith("slid"), res
+
+
+def test_exact_rows_are_drawn_without_offsets_or_control_noise():
+    from mogbench.validation.bench import _row_trials
+
+    for argv, drawn in ((["--exact"], False), ([], True)):
+        args = _args(argv=[*argv, "--families", "4", "--k", "2", "--arrangements", "face-to-face"])
+        _, trials = _row_trials(args, (4,), (2,), ("face-to-face",))
+        assert trials and all(t.jitter is drawn and t.control_noise is drawn for t in trials)

@@ -85,6 +85,11 @@ def test_a_lab_s_materials_file_overrides_the_defaults(tmp_path):
     b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=materials.load_materials(f))
     b.reset(Scene((square(0, CX),)), np.random.default_rng(0))
     assert b.model.dof_armature[b.model.joint("left_finger").dofadr[0]] == pytest.approx(5.0)
+    assert b.model.opt.noslip_iterations == materials.NOSLIP_ITERATIONS
+    f.write_text("[materials.solver]\nnoslip_iterations = 50\n")
+    b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=materials.load_materials(f))
+    b.reset(Scene((square(0, CX),)), np.random.default_rng(0))
+    assert b.model.opt.noslip_iterations == 50
 
 
 def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetration(tmp_path):
@@ -144,6 +149,9 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
         ({"low-friction": {"object-object": {"contact_dmax": 1.0}}}, "low-friction.object-object.contact_dmax"),
         ({"gripper": {"drive_inertia_kg": 0.0}}, "gripper.drive_inertia_kg"),
         ({"gripper": {"stiffness": 1.0}}, "gripper: expected a table with drive_inertia_kg"),
+        ({"solver": {"noslip_iterations": 2.5}}, "solver.noslip_iterations"),
+        ({"solver": {"noslip_iterations": -1}}, "solver.noslip_iterations"),
+        ({"solver": {"iterations": 10}}, "solver: expected a table with noslip_iterations"),
     ],
 )
 def test_bad_materials_are_refused_naming_the_field(doc, field):

@@ -56,18 +56,23 @@ PARAMETERS = {
     "drive inertia": lambda f: {"gripper": {"drive_inertia_kg": M.DRIVE_INERTIA_KG * f}},
     "contact time constant": lambda f: contact_scaled(f, 1.0),
     "contact softness 1-dmax": lambda f: contact_scaled(1.0, f),
+    "noslip iterations": lambda f: {"solver": {"noslip_iterations": round(M.NOSLIP_ITERATIONS * f)}},
 }
 FACTORS = (0.5, 2.0)
-COMBINED = {"stiff contacts (time constant x0.5, 1-dmax x0.5)": contact_scaled(0.5, 0.5)}
-"""Both stiffness parameters halved together: ~0.3 mm of overlap at 60 N,
-the size a real taped edge sinks into tape and rubber (docs/mujoco.md)."""
+COMBINED = {
+    "stiff contacts (time constant x0.5, 1-dmax x0.5)": contact_scaled(0.5, 0.5),
+    "noslip iterations x5": {"solver": {"noslip_iterations": 5 * M.NOSLIP_ITERATIONS}},
+}
+"""Beyond half and double: both stiffness parameters halved together (~0.3 mm
+of overlap at 60 N, the size a real taped edge sinks into tape and rubber),
+and a noslip pass long enough to converge on held rows (docs/mujoco.md)."""
 
 
 def toml_of(doc: dict) -> str:
     lines = []
     for table, pairs in doc.items():
-        if table == "gripper":
-            lines += ["[materials.gripper]", *(f"{k} = {v!r}" for k, v in pairs.items()), ""]
+        if table in ("gripper", "solver"):
+            lines += [f"[materials.{table}]", *(f"{k} = {v!r}" for k, v in pairs.items()), ""]
             continue
         for pair_class, values in pairs.items():
             lines += [f"[materials.{table}.{pair_class}]", *(f"{k} = {v!r}" for k, v in values.items()), ""]
@@ -148,7 +153,7 @@ def main() -> None:
             results.append(measure(name, path, args.out, args))
             print(f"{name}: {results[-1]['lifted_whole']}", flush=True)
     for name, doc in COMBINED.items():
-        path = args.out / "materials" / "stiff_contacts.toml"
+        path = args.out / "materials" / f"{name.split(' (')[0].replace(' ', '_')}.toml"
         path.write_text(toml_of(doc))
         results.append(measure(name, path, args.out, args))
         print(f"{name}: {results[-1]['lifted_whole']}", flush=True)

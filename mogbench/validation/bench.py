@@ -57,6 +57,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="base seed of every trial's generator")
     p.add_argument("--sections", default=",".join(SECTIONS), help=f"subset of {','.join(SECTIONS)}")
     p.add_argument("--no-mixed", action="store_true", help="leave out the mixed rows")
+    p.add_argument("--exact", action="store_true",
+                   help="rows drawn exactly: no gaps, offsets or control noise (the arrangement's mechanics alone)")
     p.add_argument("--method", default="mognet", help="planner section: method (default mognet)")
     p.add_argument("--planner-scenes", type=int, default=3, help="planner section: benchmark scenes (default 3)")
     p.add_argument("--planner-attempts", type=int, default=10, help="planner section: attempts per scene (default 10)")
@@ -98,8 +100,8 @@ def _row_trials(args, families, ks, arrangements):
             for k in ks:
                 lay = identical_row(spec, arr, k)
                 layouts[lay.name] = lay
-                trials += [Trial(lay.name, i, lay, args.object_set, args.grip_force,
-                                 trial_seed(lay.name, i, args.seed)) for i in range(args.trials)]
+                trials += [Trial(lay.name, i, lay, args.object_set, args.grip_force, trial_seed(lay.name, i, args.seed),
+                                 jitter=not args.exact, control_noise=not args.exact) for i in range(args.trials)]
     if not args.no_mixed:
         reps = {f: representative(f) for f in range(3, 9)}
         for name, fams in MIXED_ROWS.items():
@@ -109,7 +111,8 @@ def _row_trials(args, families, ks, arrangements):
                 f = fams or tuple(np.random.default_rng(seed + 1).integers(3, 9, 3))
                 lay = mixed_row([reps[int(x)] for x in f], f"mixed {'-'.join(map(str, f))}")
                 layouts.setdefault(cfg, lay)
-                trials.append(Trial(cfg, i, lay, args.object_set, args.grip_force, seed))
+                trials.append(Trial(cfg, i, lay, args.object_set, args.grip_force, seed,
+                                    jitter=not args.exact, control_noise=not args.exact))
     return layouts, trials
 
 
@@ -254,7 +257,7 @@ def run_bench(args: argparse.Namespace) -> dict:
 
     t0, c0 = time.perf_counter(), time.process_time()
     figures: dict = {"object_set": args.object_set, "grip_force_n": args.grip_force, "trials_per_row": args.trials,
-                     "seed": args.seed}
+                     "seed": args.seed, "rows_drawn": "exactly" if getattr(args, "exact", False) else "jittered"}
     trials, parts = [], {}
     if "rows" in sections:
         layouts, tr = _row_trials(args, families, ks, arrangements)

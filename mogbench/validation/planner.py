@@ -72,7 +72,8 @@ def from_run(run_dir: Path) -> list[PlannedAttempt]:
                 raise ResultsError(f"{f}: attempt {a.get('index')} has no plan.group")
             outlines = {o["id"]: np.asarray(o["vertices"], float) for o in a["observed"]}
             g = a["grasp"]
-            peak = a["outcome"].get("peak_object_speed_closing_m_s")
+            o = a["outcome"]
+            peak = o.get("peak_object_speed_closing_m_s", (o.get("extra") or {}).get("peak_object_speed_closing_m_s"))
             out.append(_attempt(group, outlines, (g["x"], g["y"], g["theta"]), a["outcome"], peak,
                                 f"{f} attempt {a.get('index')}"))
     return out

@@ -49,7 +49,9 @@ class MujocoBackend:
         gripper drive (default ``materials.DEFAULT_CELL_MATERIALS``; a lab's
         own from ``materials.load_materials``)."""
         self.material = materials.object_material(object_set, materials_table)
-        self.drive_inertia_kg = (materials_table or materials.DEFAULT_CELL_MATERIALS).drive_inertia_kg
+        cell = materials_table or materials.DEFAULT_CELL_MATERIALS
+        self.drive_inertia_kg = cell.drive_inertia_kg
+        self.noslip_iterations = cell.noslip_iterations
         # Refuse a gripper setting outside the 2F-85's ranges before anything is simulated.
         for speed in (time_model.gripper_close_speed, time_model.gripper_open_speed):
             GripperRequest.make(0.0, speed, grip_force)
@@ -69,7 +71,8 @@ class MujocoBackend:
     # --- Backend protocol ------------------------------------------------------------------
 
     def reset(self, scene: Scene, random_state: np.random.Generator) -> None:
-        model, handles = build_world(scene, self.material, drive_inertia_kg=self.drive_inertia_kg)
+        model, handles = build_world(scene, self.material, drive_inertia_kg=self.drive_inertia_kg,
+                                     noslip_iterations=self.noslip_iterations)
         data = mujoco.MjData(model)
         self.scene, self.model, self.data, self.h = scene, model, data, handles
         self._area = reachable_area(scene.workspace)

@@ -178,6 +178,13 @@ file may override, because what a squeezed row does when it gives way depends
 on it as much as on the contacts."""
 DRIVE_INERTIA_RANGE_KG = (0.01, 50.0)
 
+NOSLIP_ITERATIONS = 10
+"""Iterations of MuJoCo's noslip pass (docs/mujoco.md, "Why noslip"): the
+second numerical setting a materials file may override ([materials.solver]),
+because a pass stopped before it converges leaves part of the soft-contact
+creep it exists to remove, in the rolling (edge-patch) dimensions first."""
+NOSLIP_RANGE = (0, 1000)
+
 MU_RANGE = (0.001, 5.0)
 """Friction coefficients outside this are not a material (a mu of 5 is already tacky rubber)."""
 PATCH_RANGE_M = (0.0, 0.005)
@@ -191,6 +198,7 @@ class CellMaterials:
 
     sets: Mapping[str, ObjectSetMaterials]
     drive_inertia_kg: float = DRIVE_INERTIA_KG
+    noslip_iterations: int = NOSLIP_ITERATIONS
 
 
 DEFAULT_CELL_MATERIALS = CellMaterials(DEFAULT_MATERIALS)
@@ -210,13 +218,24 @@ def object_material(object_set: str, cell: CellMaterials | None = None) -> Objec
 def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
     """The default materials with the values of a materials document replaced:
     ``{set: {pair-class: {mu: .., edge_patch_m: .., source: ..}}, gripper:
-    {drive_inertia_kg: ..}}``. Every key is checked; a bad one is a
+    {drive_inertia_kg: ..}, solver: {noslip_iterations: ..}}``. Every key is checked; a bad one is a
     ConfigError naming ``where`` and the field."""
     if not isinstance(doc, Mapping):
         raise ConfigError(f"{where}: expected a table of object sets, got {type(doc).__name__}")
     out = dict(DEFAULT_MATERIALS)
     inertia = DRIVE_INERTIA_KG
+    noslip = NOSLIP_ITERATIONS
     for set_name, pairs in doc.items():
+        if set_name == "solver":
+            if not isinstance(pairs, Mapping) or set(pairs) - {"noslip_iterations", "source"}:
+                raise ConfigError(f"{where}.solver: expected a table with noslip_iterations (and source)")
+            if "noslip_iterations" in pairs:
+                v = pairs["noslip_iterations"]
+                if isinstance(v, bool) or not isinstance(v, int) or not NOSLIP_RANGE[0] <= v <= NOSLIP_RANGE[1]:
+                    raise ConfigError(f"{where}.solver.noslip_iterations: expected an integer in "
+                                      f"{NOSLIP_RANGE[0]}-{NOSLIP_RANGE[1]}, got {v!r}")
+                noslip = v
+            continue
         if set_name == "gripper":
             if not isinstance(pairs, Mapping) or set(pairs) - {"drive_inertia_kg", "source"}:
                 raise ConfigError(f"{where}.gripper: expected a table with drive_inertia_kg (and source)")
@@ -225,7 +244,7 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
             continue
         if set_name not in DEFAULT_MATERIALS:
             raise ConfigError(
-                f"{where}: unknown object set {set_name!r}; choose one of {', '.join(OBJECT_SETS)} (or gripper)"
+                f"{where}: unknown object set {set_name!r}; choose one of {', '.join(OBJECT_SETS)} (or gripper, solver)"
             )
         if not isinstance(pairs, Mapping):
             raise ConfigError(f"{where}.{set_name}: expected a table of pair classes")
@@ -256,7 +275,7 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
                         f"{f}: unknown field; choose mu, edge_patch_m, contact_timeconst_s, contact_dmax or source")
             current = replace(current, **{field_name: pair})
         out[set_name] = current
-    return CellMaterials(out, inertia)
+    return CellMaterials(out, inertia, noslip)
 
 
 def load_materials(path: str | Path) -> CellMaterials:

@@ -35,7 +35,7 @@ squeeze or carry objects. At 2 ms, squeezing a cluster sometimes shot prisms
 off the table at metres per second (six such events of a Table II run,
 replayed with 1 ms steps: five became ordinary grasps or misses, one
 remained). The empty-handed transit and descent keep 2 ms."""
-NOSLIP_ITERATIONS = 10
+NOSLIP_ITERATIONS = materials.NOSLIP_ITERATIONS
 
 # Table top: z = 0, covering the camera view, the robot base and the box.
 TABLE_X = (-0.75, 0.75)
@@ -115,7 +115,7 @@ def object_colours(objects: Sequence[SceneObject | ObjectState]) -> dict[int, tu
     return {i: PALETTE[c] for i, c in colour_of.items()}
 
 
-def configure_options(spec: mujoco.MjSpec) -> None:
+def configure_options(spec: mujoco.MjSpec, noslip_iterations: int = NOSLIP_ITERATIONS) -> None:
     """Solver settings under which object friction decides what is held
     (checked in tests/test_mujoco_friction.py): elliptic cones with
     impratio 10, 2 ms steps, Newton, multi-contact (on by default in MuJoCo
@@ -133,7 +133,7 @@ def configure_options(spec: mujoco.MjSpec) -> None:
     # shut by ~1 mm/s) until one was squeezed out and launched. The noslip
     # pass re-solves the friction forces without that regularisation,
     # inside the same friction cones, so Coulomb's limit is unchanged.
-    opt.noslip_iterations = NOSLIP_ITERATIONS
+    opt.noslip_iterations = noslip_iterations
     opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
 
@@ -330,6 +330,7 @@ def build_spec(
     object_set: str | materials.ObjectSetMaterials,
     with_arm: bool = True,
     drive_inertia_kg: float = materials.DRIVE_INERTIA_KG,
+    noslip_iterations: int = NOSLIP_ITERATIONS,
 ) -> mujoco.MjSpec:
     material = object_set if isinstance(object_set, materials.ObjectSetMaterials) else materials.object_material(object_set)
     if with_arm:
@@ -344,7 +345,7 @@ def build_spec(
     else:
         spec = mujoco.MjSpec()
     spec.modelname = "mogbench_cell"
-    configure_options(spec)
+    configure_options(spec, noslip_iterations)
     add_camera_and_lights(spec)
     add_table_and_box(spec, material.object_table)
     add_prisms(spec, scene.objects, material.object_object)
@@ -356,9 +357,10 @@ def build_world(
     object_set: str | materials.ObjectSetMaterials,
     with_arm: bool = True,
     drive_inertia_kg: float = materials.DRIVE_INERTIA_KG,
+    noslip_iterations: int = NOSLIP_ITERATIONS,
 ) -> tuple[mujoco.MjModel, WorldHandles]:
     """Compile the cell for ``scene`` with the named object set (or explicit materials)."""
-    spec = build_spec(scene, object_set, with_arm, drive_inertia_kg)
+    spec = build_spec(scene, object_set, with_arm, drive_inertia_kg, noslip_iterations)
     try:
         model = spec.compile()
     except ValueError as e:
