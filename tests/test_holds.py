@@ -263,3 +263,24 @@ def test_exact_rows_are_drawn_without_offsets_or_control_noise():
         args = _args(argv=[*argv, "--families", "4", "--k", "2", "--arrangements", "face-to-face"])
         _, trials = _row_trials(args, (4,), (2,), ("face-to-face",))
         assert trials and all(t.jitter is drawn and t.control_noise is drawn for t in trials)
+
+
+def test_the_planner_section_runs_in_the_cell_of_the_materials_file(tmp_path, monkeypatch):
+    import mogbench.backends.mujoco.backend as backend_module
+    from mogbench.validation.planner import live
+
+    f = tmp_path / "lab.toml"
+    f.write_text("[materials.solver]\nnoslip_iterations = 30\n")
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def capture(self, *a, materials_table=None, **kw):
+        seen.append(materials_table)
+        raise Stop
+
+    monkeypatch.setattr(backend_module.MujocoBackend, "__init__", capture)
+    with pytest.raises(Stop):
+        live("sog", [0], 1, "frictional", f)
+    assert seen[0].noslip_iterations == 30

@@ -344,7 +344,8 @@ def _planner_section(args) -> dict:
     else:
         if args.planner_scenes < 1 or args.planner_attempts < 1:
             raise ConfigError("--planner-scenes and --planner-attempts must be at least 1")
-        attempts = live(args.method, list(range(args.planner_scenes)), args.planner_attempts, args.object_set)
+        attempts = live(args.method, list(range(args.planner_scenes)), args.planner_attempts, args.object_set,
+                        args.materials)
         basis = (f"{args.method} on benchmark scenes 0..{args.planner_scenes - 1}, first {args.planner_attempts} "
                  "attempts each: true state, executed grasp")
     off = sum(a.left_table for a in attempts)

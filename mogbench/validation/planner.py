@@ -101,11 +101,13 @@ class _TrueStateRecorder:
         self.peaks.append(self.probe.peak)
 
 
-def live(method: str, scene_seeds: list[int], attempts: int, object_set: str) -> list[PlannedAttempt]:
+def live(method: str, scene_seeds: list[int], attempts: int, object_set: str,
+         materials_file: Path | None = None) -> list[PlannedAttempt]:
     """The first ``attempts`` attempts of ``method`` on benchmark scenes
     ``scene_seeds``, with the paper's uncertainty and the harness's seeding."""
     from mogbench.backends.base import Uncertainty
     from mogbench.backends.mujoco.backend import MujocoBackend
+    from mogbench.backends.mujoco.materials import load_materials
     from mogbench.harness.declutter import Limits, declutter
     from mogbench.harness.seeding import episode_rngs
     from mogbench.methods.registry import get_method
@@ -116,10 +118,11 @@ def live(method: str, scene_seeds: list[int], attempts: int, object_set: str) ->
 
     out = []
     unc = Uncertainty()
+    table = load_materials(materials_file) if materials_file else None
     for seed in scene_seeds:
         planner = get_method(method).make_planner(unc)
         rngs = episode_rngs(method, seed)
-        backend = MujocoBackend(object_set=object_set, uncertainty=unc)
+        backend = MujocoBackend(object_set=object_set, uncertainty=unc, materials_table=table)
         rec = _TrueStateRecorder()
         try:
             ep = declutter(backend, planner, load_scene(benchmark_scene_path(seed)), Limits(max_attempts=attempts),
