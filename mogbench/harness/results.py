@@ -98,11 +98,14 @@ class ResultsDir:
 
     @property
     def label(self) -> str:
-        """The method's label, plus the model and the reading of the
-        conditions when the run replaced the method's own (``run --model``,
-        ``--conditions``), so that tables never show such a run under the
-        plain method's name."""
+        """The method's label, plus the model, the reading of the conditions
+        and the materials file when the run replaced the method's own or the
+        cell's (``run --model``, ``--conditions``, ``--materials``), so that
+        tables never show such a run under the plain method's name."""
         extra = [f"{k} {self.options[k]}" for k in ("model", "conditions") if self.options.get(k)]
+        materials = (self.options.get("backend_options") or {}).get("materials")
+        if materials:  # a cell other than the default one (run --materials)
+            extra.append(f"materials {materials}")
         return f"{self.method.label} [{', '.join(extra)}]" if extra else self.method.label
 
     def episode_path(self, spec: EpisodeSpec) -> Path:
