@@ -57,8 +57,8 @@ CONTACT_DMAX = 0.99
 """MuJoCo's contact impedance at depth (solimp[1]): the share of the force
 the contact carries rigidly. Penetration at a given force scales with
 (1 - dmax) * timeconst^2 / mass: with 5 ms and 0.99, 6-24 g prisms squeezed
-at 60 N overlap their neighbours by ~2.6 mm and the pads by ~1-2 mm (`bench
-holds`, "deepest contact penetration"); a real taped edge sinks ~0.1-0.25 mm
+at 60 N overlap their neighbours by 2.1 mm (median) and the pads by 1.3 mm
+(`bench holds`, "deepest contact penetration"); a real taped edge sinks ~0.1-0.25 mm
 into tape and rubber pads take ~0.2-0.5 mm (docs/mujoco.md, "Contact
 stiffness"). A materials file may set both per pair class."""
 CONTACT_SOLIMP_D0 = 0.95
