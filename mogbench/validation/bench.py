@@ -195,17 +195,17 @@ def _summary(results: list[dict]) -> dict:
         "lifted_whole_fraction": round(whole / n, 3) if n else None,
         "mean_delivered": round(float(np.mean([r["delivered"] for r in results])), 3) if n else None,
         "left_table": sum(r["left_table"] for r in results),
-        "left_table_by_cause": _causes(results),
+        "left_table_by_cause": _causes(r["left_table_by_cause"] for r in results),
         "failures": dict(fails.most_common(3)),
         "mu_used": {k: sorted(v) for k, v in sorted(mu_used.items())},
     }
 
 
-def _causes(results) -> dict[str, int]:
-    """Objects off the table summed by cause (``trials.off_table_causes``)."""
+def _causes(by_cause) -> dict[str, int]:
+    """Objects off the table summed by cause over ``trials.off_table_causes`` counts."""
     total: Counter = Counter()
-    for r in results:
-        total.update(r["left_table_by_cause"] if isinstance(r, dict) else r.left_table_by_cause)
+    for c in by_cause:
+        total.update(c)
     return dict(sorted(total.items()))
 
 
@@ -257,7 +257,7 @@ def run_bench(args: argparse.Namespace) -> dict:
 
     t0, c0 = time.perf_counter(), time.process_time()
     figures: dict = {"object_set": args.object_set, "grip_force_n": args.grip_force, "trials_per_row": args.trials,
-                     "seed": args.seed, "rows_drawn": "exactly" if getattr(args, "exact", False) else "jittered"}
+                     "seed": args.seed, "rows_drawn": "exactly" if args.exact else "jittered"}
     trials, parts = [], {}
     if "rows" in sections:
         layouts, tr = _row_trials(args, families, ks, arrangements)
@@ -311,7 +311,8 @@ def run_bench(args: argparse.Namespace) -> dict:
     grasps = len(row_results)
     off = sum(r["left_table"] for r in row_results)
     figures["rows_left_table_per_100_grasps"] = round(100 * off / grasps, 2) if grasps else None
-    figures["rows_left_table_per_100_grasps_by_cause"] = _per_100(_causes(row_results), grasps)
+    causes = _causes(r["left_table_by_cause"] for r in row_results)
+    figures["rows_left_table_per_100_grasps_by_cause"] = _per_100(causes, grasps)
     figures["rows_contact_depth_mm"] = _depths(row_results)
     figures["rows_peak_speed_closing_m_s"] = _speeds([r["peak_speed_m_s"] for r in row_results])
 
@@ -352,7 +353,8 @@ def _planner_section(args) -> dict:
     speeds = [a.peak_speed_m_s for a in attempts if a.peak_speed_m_s is not None]
     return {"basis": basis, **histograms(attempts),
             "left_table_per_100_grasps": round(100 * off / len(attempts), 2) if attempts else None,
-            "left_table_per_100_grasps_by_cause": _per_100(_causes(attempts), len(attempts)),
+            "left_table_per_100_grasps_by_cause": _per_100(_causes(a.left_table_by_cause for a in attempts),
+                                                           len(attempts)),
             "peak_speed_closing_m_s": _speeds(speeds)}
 
 

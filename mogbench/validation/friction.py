@@ -71,31 +71,28 @@ def model_mu(model: mujoco.MjModel, object_geoms) -> dict[str, float]:
     return out
 
 
-def contact_mu(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str]) -> dict[str, float]:
-    """The sliding friction of the contacts MuJoCo made, by pair class (the
-    value it used, from ``data.contact``)."""
-    out: dict[str, float] = {}
+def _contacts_by_pair_class(data: mujoco.MjData, classes: dict[int, str]):
+    """(pair class, contact) for each contact MuJoCo made between two classified geoms."""
     for i in range(data.ncon):
         c = data.contact[i]
         a, b = classes.get(int(c.geom1)), classes.get(int(c.geom2))
-        if a is None or b is None:
-            continue
-        k = pair_class(a, b)
+        k = pair_class(a, b) if a is not None and b is not None else None
         if k is not None:
-            out[k] = round(float(c.friction[0]), 4)
-    return out
+            yield k, c
+
+
+def contact_mu(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str]) -> dict[str, float]:
+    """The sliding friction of the contacts MuJoCo made, by pair class (the
+    value it used, from ``data.contact``)."""
+    return {k: round(float(c.friction[0]), 4) for k, c in _contacts_by_pair_class(data, classes)}
 
 
 def contact_depth_mm(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str]) -> dict[str, float]:
     """The deepest penetration of the contacts MuJoCo made, by pair class [mm]:
     how far its soft contacts let the bodies overlap to carry their force."""
     out: dict[str, float] = {}
-    for i in range(data.ncon):
-        c = data.contact[i]
-        a, b = classes.get(int(c.geom1)), classes.get(int(c.geom2))
-        k = pair_class(a, b) if a is not None and b is not None else None
-        if k is not None:
-            out[k] = max(out.get(k, 0.0), round(-1000.0 * float(c.dist), 3))
+    for k, c in _contacts_by_pair_class(data, classes):
+        out[k] = max(out.get(k, 0.0), round(-1000.0 * float(c.dist), 3))
     return out
 
 

@@ -77,9 +77,6 @@ def peak_closing_speed(outcome, probe: ClosingProbe) -> float:
     return float(probe.peak if v is None else v)
 
 
-OFF_TABLE_CAUSES = ("from the table", "dropped while carried", "not recorded")
-
-
 def off_table_causes(left_table, extra: dict | None) -> dict[str, int]:
     """Objects that left the table, by how: held at the end of the lift and
     then lost on the way to the box ("dropped while carried"), or never

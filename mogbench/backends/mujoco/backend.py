@@ -287,7 +287,7 @@ class MujocoBackend:
         h = self.h
         ids = self._on_table_ids(TABLE_AREA)
         pos = self.data.xpos[[h.object_body[i] for i in ids], :2]
-        u = (pos[:, 0] - executed.x) * math.cos(executed.theta) + (pos[:, 1] - executed.y) * math.sin(executed.theta)
+        u = to_grasp_frame(pos, executed.x, executed.y, executed.theta)[0]
         reach = np.array([self._radius[i] for i in ids])
         near = []
         for oid in (i for i, ui, ri in zip(ids, u, reach) if abs(ui) - ri <= g.max_opening / 2 + 1e-6):
