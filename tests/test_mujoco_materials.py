@@ -94,15 +94,15 @@ def test_a_lab_s_materials_file_overrides_the_defaults(tmp_path):
 
 def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetration(tmp_path):
     """Each pair class's time constant and impedance reach data.contact, and a
-    stiffer pair overlaps less under the same squeeze."""
+    softer pair overlaps more under the same squeeze."""
     from mogbench.validation.friction import contact_depth_mm, geom_classes
 
-    f = tmp_path / "stiff.toml"
-    f.write_text("[materials.frictional.object-object]\ncontact_timeconst_s = 0.0025\ncontact_dmax = 0.995\n"
-                 "[materials.frictional.pad-object]\ncontact_timeconst_s = 0.003\n")
+    f = tmp_path / "soft.toml"
+    f.write_text("[materials.frictional.object-object]\ncontact_timeconst_s = 0.005\ncontact_dmax = 0.99\n"
+                 "[materials.frictional.pad-object]\ncontact_timeconst_s = 0.004\n")
     table = materials.load_materials(f)
     depth, used = {}, {}
-    for name, cell in (("default", None), ("stiff", table)):
+    for name, cell in (("default", None), ("soft", table)):
         b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=cell)
         b.reset(Scene((square(0, CX - 0.015, mass=0.006), square(1, CX + 0.015, mass=0.006))), np.random.default_rng(0))
         classes = geom_classes(b.model, b.h.object_geom_to_id)
@@ -129,10 +129,10 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
         b._cell.run = run_and_measure
         run_pick_cycle(b._cell, Grasp(CX, CY, 0.0))
         depth[name], used[name] = probe_depth, seen
-    assert used["default"] == {"object-object": {((0.005, 1.0), 0.99)}, "pad-object": {((0.005, 1.0), 0.99)}}
-    assert used["stiff"] == {"object-object": {((0.0025, 1.0), 0.995)}, "pad-object": {((0.003, 1.0), 0.99)}}
+    assert used["default"] == {"object-object": {((0.0025, 1.0), 0.995)}, "pad-object": {((0.0025, 1.0), 0.995)}}
+    assert used["soft"] == {"object-object": {((0.005, 1.0), 0.99)}, "pad-object": {((0.004, 1.0), 0.995)}}
     for k in ("object-object", "pad-object"):
-        assert depth["stiff"][k] < 0.8 * depth["default"][k], (k, depth)
+        assert depth["default"][k] < 0.8 * depth["soft"][k], (k, depth)
 
 
 @pytest.mark.parametrize(

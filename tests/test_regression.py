@@ -49,3 +49,20 @@ def test_baseline_round_trip_and_bad_files(tmp_path):
     p.write_text(json.dumps({"schema": "mogbench.ci-baseline/1", "methods": {"sog": {"success_rate": 1}}}))
     with pytest.raises(ResultsError, match="lacks"):
         load_baseline(p)
+
+
+def test_a_baseline_of_another_cell_is_refused(tmp_path):
+    from mogbench.backends.mujoco import materials
+    from mogbench.harness.regression import check_same_cell
+
+    p = tmp_path / "b.json"
+    figs = {"sog": {"success_rate": 1.0, "cleared_pct": 2.0, "robot_pph": 3.0, "picks_per_hour": 2.9}}
+    save_baseline(p, figs, "ci.toml", materials.cell_digest())
+    check_same_cell(load_baseline(p), materials.cell_digest(), p)  # same cell: compared
+    soft = tmp_path / "soft.toml"
+    soft.write_text("[materials.solver]\nnoslip_iterations = 10\n")
+    with pytest.raises(ResultsError, match="another simulated cell.*regress --update"):
+        check_same_cell(load_baseline(p), materials.cell_digest(materials.load_materials(soft)), p)
+    save_baseline(p, figs, "ci.toml")  # a baseline that does not say its cell is not taken for this one
+    with pytest.raises(ResultsError, match="another simulated cell"):
+        check_same_cell(load_baseline(p), materials.cell_digest(), p)

@@ -22,7 +22,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from mogbench.harness.experiment import build_experiment, load_toml
-    from mogbench.harness.regression import compare, format_checks, load_baseline, method_figures, save_baseline
+    from mogbench.harness.regression import (check_same_cell, compare, format_checks, load_baseline, method_figures,
+                                             save_baseline)
     from mogbench.harness.results import ResultsDir, run_options
     from mogbench.harness.runner import method_dirs, run_experiment
     from mogbench.methods.registry import get_method
@@ -30,6 +31,10 @@ def run(args: argparse.Namespace) -> int:
     exp = build_experiment(load_toml(args.config), {"workers": args.workers})
     tmp = None if args.out else tempfile.TemporaryDirectory(prefix="mogbench-regress-")
     out = Path(args.out or tmp.name)  # type: ignore[union-attr]
+    baseline_path = Path(args.baseline)
+    cell = run_options(exp.episode_specs(exp.methods[0])[0]).get("cell")
+    if not args.update:  # before the run: a baseline of another cell is refused at once
+        check_same_cell(load_baseline(baseline_path), cell, baseline_path)
     try:
         run_experiment(exp, out)  # the progress display on a terminal; attempt lines in <out>/run.log
         figures = {}
@@ -40,12 +45,11 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if tmp is not None:
             tmp.cleanup()
-    baseline_path = Path(args.baseline)
     if args.update:
         old = None
         if baseline_path.exists():
             old = load_baseline(baseline_path)["methods"]
-        save_baseline(baseline_path, figures, str(args.config))
+        save_baseline(baseline_path, figures, str(args.config), cell)
         if old:
             print(format_checks(compare({m: old[m] for m in old if m in figures}, figures)))
             new_methods = sorted(set(figures) - set(old))

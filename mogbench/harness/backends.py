@@ -24,6 +24,18 @@ def check_backend_name(name: str) -> None:
         raise ConfigError(f"unknown backend {name!r}; choose one of {', '.join(BACKENDS)} or give module:factory")
 
 
+def cell_identity(name: str, options: Mapping[str, object] | None = None) -> str | None:
+    """What identifies the simulated cell an episode runs in: the digest of the
+    MuJoCo backend's materials (its defaults, or ``options["materials"]``'s
+    file as it is now); None for any other backend."""
+    if name != "mujoco":
+        return None
+    from mogbench.backends.mujoco import materials
+
+    path = (options or {}).get("materials")
+    return materials.cell_digest(materials.load_materials(str(path)) if path else None)
+
+
 def make_backend(
     name: str,
     object_set: str,

@@ -64,6 +64,9 @@ class EpisodeSpec:
 
     def identity(self) -> dict:
         """Everything that determines the episode's outcome, as JSON."""
+        from mogbench.harness.backends import cell_identity
+
+        cell = cell_identity(self.backend, self.backend_options)
         return {
             "method": self.method,
             "scene_name": self.scene_name,
@@ -72,6 +75,9 @@ class EpisodeSpec:
             "object_set": self.object_set,
             "backend": self.backend,
             "backend_options": dict(self.backend_options),
+            # The simulated cell's materials: always present for mujoco, so that results written in
+            # another cell (before the default changed, or with another materials file) do not resume.
+            **({"cell": cell} if cell is not None else {}),
             "uncertainty": asdict(self.uncertainty),
             "perception": self.perception,
             "limits": asdict(self.limits),

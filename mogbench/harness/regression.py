@@ -95,13 +95,25 @@ def load_baseline(path: Path) -> dict:
     return data
 
 
-def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config: str) -> None:
+def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config: str,
+                  cell: str | None = None) -> None:
+    """``cell``: the simulated cell's materials digest (``materials.cell_digest``), so that a
+    baseline is never compared with figures from another cell."""
     write_json_atomic(Path(path), {
         "schema": BASELINE_SCHEMA,
         "config": config,
+        "cell": cell,
         "tolerances": {k: {"kind": kind, "drop": tol} for k, (kind, tol) in TOLERANCES.items()},
         "methods": {m: dict(f) for m, f in sorted(figures.items())},
     })
+
+
+def check_same_cell(baseline: Mapping, cell: str | None, path: Path) -> None:
+    """Figures of one cell say nothing about a regression in another: refuse the comparison."""
+    if baseline.get("cell") != cell:
+        raise ResultsError(f"{path}: the baseline was measured in another simulated cell (materials "
+                           f"{baseline.get('cell')!r}, this run {cell!r}); if the cell changed on purpose, "
+                           "refresh it with: python -m mogbench regress --update")
 
 
 def format_checks(checks: Sequence[Check]) -> str:

@@ -222,7 +222,11 @@ def _csv(header: list[str], rows: list[list]) -> str:
 
 def _differences(old: Mapping, new: Mapping) -> list[str]:
     keys = sorted(set(old) | set(new))
-    return [f"{k}: {old.get(k)!r} vs {new.get(k)!r}" for k in keys if old.get(k) != new.get(k)] or ["?"]
+    out = [f"{k}: {old.get(k)!r} vs {new.get(k)!r}" for k in keys if old.get(k) != new.get(k)] or ["?"]
+    if old.get("cell") != new.get("cell"):
+        out.append("the simulated cell's contact materials differ (another --materials file, or results written "
+                   "before the default cell changed on 2026-12-15: docs/mujoco.md)")
+    return out
 
 
 DRY_RUN_LOG = "dry-run.log"

@@ -36,6 +36,8 @@ what it measured (procedure in docs/mujoco.md, "Materials").
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
@@ -50,17 +52,23 @@ OBJECT_PRIORITY = 2
 SURFACE_PRIORITY = 3
 """Geom priority of pads, table and box: above the objects, so their pair values win."""
 
-CONTACT_TIMECONST_S = 0.005
+CONTACT_TIMECONST_S = 0.0025
 """MuJoCo's contact time constant (solref[0], critically damped): the time
-scale on which a soft contact removes a penetration."""
-CONTACT_DMAX = 0.99
+scale on which a soft contact removes a penetration. 2.5 ms, as stiff as the
+1 ms grasp step allows with margin (MuJoCo raises anything under two steps to
+two steps)."""
+CONTACT_DMAX = 0.995
 """MuJoCo's contact impedance at depth (solimp[1]): the share of the force
 the contact carries rigidly. Penetration at a given force scales with
-(1 - dmax) * timeconst^2 / mass: with 5 ms and 0.99, 6-24 g prisms squeezed
-at 60 N overlap their neighbours by 2.1 mm (median) and the pads by 1.3 mm
-(`bench holds`, "deepest contact penetration"); a real taped edge sinks ~0.1-0.25 mm
-into tape and rubber pads take ~0.2-0.5 mm (docs/mujoco.md, "Contact
-stiffness"). A materials file may set both per pair class."""
+(1 - dmax) * timeconst^2 / mass. A real taped edge sinks ~0.1-0.25 mm into
+tape and rubber pads take ~0.2-0.5 mm (docs/mujoco.md, "Contact stiffness");
+with 2.5 ms and 0.995, 6-24 g prisms squeezed at 60 N overlap their
+neighbours by 0.74 mm (median) and the pads by 0.63 mm (`bench holds`,
+"deepest contact penetration"): still softer than real, but the stiffest
+setting the impedance's 1 mm ramp (CONTACT_SOLIMP_WIDTH_M) lets through
+without shortening the step. The cell before 2026-12-15 used 5 ms and 0.99
+(2.1 mm and 1.3 mm: experiments/cells/soft-contacts.toml reproduces it).
+A materials file may set both per pair class."""
 CONTACT_SOLIMP_D0 = 0.95
 CONTACT_SOLIMP_WIDTH_M = 0.001
 TIMECONST_RANGE_S = (0.002, 0.05)
@@ -178,11 +186,15 @@ file may override, because what a squeezed row does when it gives way depends
 on it as much as on the contacts."""
 DRIVE_INERTIA_RANGE_KG = (0.01, 50.0)
 
-NOSLIP_ITERATIONS = 10
+NOSLIP_ITERATIONS = 50
 """Iterations of MuJoCo's noslip pass (docs/mujoco.md, "Why noslip"): the
 second numerical setting a materials file may override ([materials.solver]),
 because a pass stopped before it converges leaves part of the soft-contact
-creep it exists to remove, in the rolling (edge-patch) dimensions first."""
+creep it exists to remove, in the rolling (edge-patch) dimensions first.
+Ten (the cell before 2026-12-15) left rows held by their vertex contacts
+creeping at ~1 deg/s until they folded in transit; 50 converge on them (the
+exact 7-gon row turns 0.5 deg and is delivered), and the pass stops early at
+MuJoCo's noslip_tolerance when it converges sooner."""
 NOSLIP_RANGE = (0, 1000)
 
 MU_RANGE = (0.001, 5.0)
@@ -276,6 +288,24 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
             current = replace(current, **{field_name: pair})
         out[set_name] = current
     return CellMaterials(out, inertia, noslip)
+
+
+def cell_digest(cell: CellMaterials | None = None) -> str:
+    """A fingerprint of every number the materials put into the compiled cell
+    (each pair's friction, edge patch, solref and solimp per object set, the
+    drive's inertia, the noslip iterations; not the sources' prose). It is part
+    of each simulated episode's identity, so results of one cell are never
+    resumed into, or taken for, another's: the default cell changed on
+    2026-12-15, and a results directory written before then is refused."""
+    cell = cell or DEFAULT_CELL_MATERIALS
+    numbers: dict[str, object] = {"drive_inertia_kg": cell.drive_inertia_kg,
+                                  "noslip_iterations": cell.noslip_iterations}
+    for name in sorted(cell.sets):
+        for pair_class in PAIR_CLASSES:
+            pair = cell.sets[name].pair(pair_class)
+            numbers[f"{name}.{pair_class}"] = [pair.mu, pair.edge_patch_m, list(pair.solref), list(pair.solimp)]
+    text = json.dumps(numbers, sort_keys=True, separators=(",", ":"))
+    return "sha256:" + hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def load_materials(path: str | Path) -> CellMaterials:
