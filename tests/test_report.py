@@ -157,3 +157,15 @@ def test_same_method_twice_is_told_apart(runs, tmp_path):
     assert "Frictional SOG (sog)" in md and "No dataset of ours was found" in md
     with pytest.raises(ResultsError):
         load_runs([tmp_path / "rep"])
+
+
+def test_shipped_histograms_one_row_per_dataset(tmp_path):
+    from mogbench.report.histograms import shipped_histograms
+
+    _write_model_dir(tmp_path / "mognet", "filtered", [1, 2, 3, 4, 5])
+    _write_model_dir(tmp_path / "mognet-paper", "filtered", [2, 2, 3, 4, 4])
+    _write_model_dir(tmp_path / "mognet-plus", "filtered", [1, 2, 3, 4, 5])  # trained on mognet's data
+    _write_model_dir(tmp_path / "randnet", "random", [5, 4, 3, 2, 1])
+    rows = [(h.label, h.counts) for h in shipped_histograms(tmp_path)]
+    assert rows == [("MOG-Net", (1, 2, 3, 4, 5)), ("MOG-Net (mognet-paper)", (2, 2, 3, 4, 4)),
+                    ("Rand-Net", (5, 4, 3, 2, 1))]

@@ -11,7 +11,7 @@ dataset it was trained on) or a dataset directory's ``histogram.json`` /
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from mogbench.errors import DatasetError
@@ -83,11 +83,17 @@ def read_histogram(directory: str | Path) -> Histogram:
 
 
 def shipped_histograms(models_dir: Path) -> list[Histogram]:
-    """Histograms of the shipped models (``mogbench/models/<name>/``) that have one."""
-    out = []
+    """Histograms of the shipped models (``mogbench/models/<name>/``) that have one: one row per
+    dataset (models trained on the same data, e.g. ``mognet`` and ``mognet-plus``, give one), and
+    a second dataset of the same policy (``mognet-paper``'s) labelled with its model's name."""
+    out: list[Histogram] = []
     for d in sorted(p for p in Path(models_dir).glob("*") if (p / "model.json").is_file()):
         try:
-            out.append(read_histogram(d))
+            h = read_histogram(d)
         except DatasetError:
             continue
+        same_label = [o for o in out if o.label == h.label]
+        if any(o.counts == h.counts for o in same_label):
+            continue
+        out.append(replace(h, label=f"{h.label} ({d.name})") if same_label else h)
     return out
