@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from mogbench.backends.mujoco import materials as M
+from mogbench.errors import ConfigError
 
 SETS = {"frictional": M.FRICTIONAL, "low-friction": M.LOW_FRICTION}
 
@@ -59,13 +60,13 @@ PARAMETERS = {
     "noslip iterations": lambda f: {"solver": {"noslip_iterations": round(M.NOSLIP_ITERATIONS * f)}},
 }
 FACTORS = (0.5, 2.0)
+SOFT_CONTACT_CELL = "experiments/cells/soft-contacts.toml"
 COMBINED = {
-    "stiff contacts (time constant x0.5, 1-dmax x0.5)": contact_scaled(0.5, 0.5),
-    "noslip iterations x5": {"solver": {"noslip_iterations": 5 * M.NOSLIP_ITERATIONS}},
+    "soft-contact cell (5 ms, dmax 0.99, noslip 10)": SOFT_CONTACT_CELL,
 }
-"""Beyond half and double: both stiffness parameters halved together (~0.3 mm
-of overlap at 60 N, the size a real taped edge sinks into tape and rubber),
-and a noslip pass long enough to converge on held rows (docs/mujoco.md)."""
+"""Beyond half and double: the cell before 2026-12-15 (contacts twice as soft,
+an unconverged noslip pass; docs/mujoco.md, "Why the default changed"), read
+from its materials file."""
 
 
 def toml_of(doc: dict) -> str:
@@ -86,10 +87,14 @@ def run(cmd: list[str]) -> str:
     return done.stdout
 
 
-def measure(name: str, materials_file: Path | None, out: Path, args: argparse.Namespace) -> dict:
+def measure(name: str, materials_file: Path | None, out: Path, args: argparse.Namespace) -> dict | None:
+    """The variant's figures: stored ones if measured, else measured now if
+    ``--only`` selects it, else None (not measured in this cell)."""
     res_file = out / f"{name}.json"
     if res_file.exists():
         return json.loads(res_file.read_text())
+    if args.only and not any(name.startswith(o) for o in args.only):
+        return None
     extra = ["--materials", str(materials_file)] if materials_file else []
     holds = json.loads(run([sys.executable, "-m", "mogbench", "bench", "holds", "--json", "--sections", "rows",
                             "--no-mixed", "--k", "2,3", "--arrangements", "face-to-face,vertex-to-face",
@@ -141,24 +146,34 @@ def main() -> None:
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("-o", "--out", type=Path, default=Path("experiments/results/sensitivity"))
+    p.add_argument("--only", type=lambda v: [x.strip() for x in v.split(",") if x.strip()], default=[],
+                   help="measure only the variants whose names start with one of these (comma-separated; "
+                        "'defaults', 'noslip', ...); the table lists every variant measured so far")
     args = p.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     results = [measure("defaults", None, args.out, args)]
+    unrepresentable = []
     for param, make in PARAMETERS.items():
         for f in FACTORS:
             name = f"{param} x{f:g}"
             path = args.out / "materials" / f"{name.replace(' ', '_')}.toml"
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(toml_of(make(f)))
+            try:
+                M.load_materials(path)
+            except ConfigError as e:  # e.g. a time constant below MuJoCo's floor of two steps
+                path.unlink()
+                unrepresentable.append(f"{name}: {e}")
+                continue
             results.append(measure(name, path, args.out, args))
-            print(f"{name}: {results[-1]['lifted_whole']}", flush=True)
-    for name, doc in COMBINED.items():
-        path = args.out / "materials" / f"{name.split(' (')[0].replace(' ', '_')}.toml"
-        path.write_text(toml_of(doc))
-        results.append(measure(name, path, args.out, args))
-        print(f"{name}: {results[-1]['lifted_whole']}", flush=True)
-    (args.out / "sensitivity.md").write_text(markdown(results))
-    print(markdown(results))
+    for name, source in COMBINED.items():
+        results.append(measure(name, Path(source), args.out, args))
+    measured = [r for r in results if r is not None]
+    for r in measured:
+        print(f"{r['variant']}: {r['lifted_whole']}", flush=True)
+    notes = "".join(f"\nNot representable: {u}" for u in unrepresentable)
+    (args.out / "sensitivity.md").write_text(markdown(measured) + notes + ("\n" if notes else ""))
+    print(markdown(measured) + notes)
 
 
 if __name__ == "__main__":
