@@ -169,3 +169,16 @@ def test_shipped_histograms_one_row_per_dataset(tmp_path):
     rows = [(h.label, h.counts) for h in shipped_histograms(tmp_path)]
     assert rows == [("MOG-Net", (1, 2, 3, 4, 5)), ("MOG-Net (mognet-paper)", (2, 2, 3, 4, 4)),
                     ("Rand-Net", (5, 4, 3, 2, 1))]
+
+
+def test_a_second_dataset_of_a_method_shares_its_panel(tmp_path, monkeypatch):
+    from mogbench.report.histograms import Histogram
+
+    figs = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figs.append(fig) or path)
+    plots.histogram_plot([Histogram("MOG-Net", (1, 2, 3, 4, 5), "a"), Histogram("MOG-Net (mognet-paper)", (2, 2, 3, 4, 4), "b"),
+                          Histogram("Rand-Net", (5, 4, 3, 2, 1), "c")], tmp_path / "h.png")
+    axes = figs[0].axes
+    assert [a.get_title() for a in axes] == ["Rand-Net dataset", "MOG-Net dataset"]
+    legend = [t.get_text() for t in axes[1].get_legend().get_texts()]
+    assert legend == ["paper (1545)", "mogbench (15)", "mogbench (mognet-paper) (15)"]
