@@ -166,7 +166,7 @@ def test_shipped_histograms_one_row_per_dataset(tmp_path):
     _write_model_dir(tmp_path / "mognet-paper", "filtered", [2, 2, 3, 4, 4])
     _write_model_dir(tmp_path / "mognet-plus", "filtered", [1, 2, 3, 4, 5])  # trained on mognet's data
     _write_model_dir(tmp_path / "randnet", "random", [5, 4, 3, 2, 1])
-    rows = [(h.label, h.counts) for h in shipped_histograms(tmp_path)]
+    rows = [(h.name, h.counts) for h in shipped_histograms(tmp_path)]
     assert rows == [("MOG-Net", (1, 2, 3, 4, 5)), ("MOG-Net (mognet-paper)", (2, 2, 3, 4, 4)),
                     ("Rand-Net", (5, 4, 3, 2, 1))]
 
@@ -176,7 +176,7 @@ def test_a_second_dataset_of_a_method_shares_its_panel(tmp_path, monkeypatch):
 
     figs = []
     monkeypatch.setattr(plots, "_save", lambda fig, path: figs.append(fig) or path)
-    plots.histogram_plot([Histogram("MOG-Net", (1, 2, 3, 4, 5), "a"), Histogram("MOG-Net (mognet-paper)", (2, 2, 3, 4, 4), "b"),
+    plots.histogram_plot([Histogram("MOG-Net", (1, 2, 3, 4, 5), "a"), Histogram("MOG-Net", (2, 2, 3, 4, 4), "b", variant="mognet-paper"),
                           Histogram("Rand-Net", (5, 4, 3, 2, 1), "c")], tmp_path / "h.png")
     axes = figs[0].axes
     assert [a.get_title() for a in axes] == ["Rand-Net dataset", "MOG-Net dataset"]

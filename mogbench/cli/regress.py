@@ -21,6 +21,7 @@ def run(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
 
+    from mogbench.harness.backends import cell_identity
     from mogbench.harness.experiment import build_experiment, load_toml
     from mogbench.harness.regression import (check_same_cell, compare, format_checks, load_baseline, method_figures,
                                              save_baseline)
@@ -32,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     tmp = None if args.out else tempfile.TemporaryDirectory(prefix="mogbench-regress-")
     out = Path(args.out or tmp.name)  # type: ignore[union-attr]
     baseline_path = Path(args.baseline)
-    cell = run_options(exp.episode_specs(exp.methods[0])[0]).get("cell")
+    cell = cell_identity(exp.backend, exp.backend_options)
     if not args.update:  # before the run: a baseline of another cell is refused at once
         check_same_cell(load_baseline(baseline_path), cell, baseline_path)
     try:

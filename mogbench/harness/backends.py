@@ -32,8 +32,14 @@ def cell_identity(name: str, options: Mapping[str, object] | None = None) -> str
         return None
     from mogbench.backends.mujoco import materials
 
-    path = (options or {}).get("materials")
-    return materials.cell_digest(materials.load_materials(str(path)) if path else None)
+    return materials.cell_digest(_materials_table(options or {}))
+
+
+def _materials_table(options: Mapping[str, object]):
+    """The MuJoCo backend's materials: ``options["materials"]``'s file, or None for the defaults."""
+    from mogbench.backends.mujoco import materials
+
+    return materials.load_materials(str(options["materials"])) if options.get("materials") else None
 
 
 def make_backend(
@@ -54,7 +60,7 @@ def make_backend(
         unknown = set(options) - {"materials", "grip_force"}
         if unknown:
             raise ConfigError(f"backend_options: the mujoco backend takes materials and grip_force, not {sorted(unknown)}")
-        table = materials.load_materials(str(options["materials"])) if options.get("materials") else None
+        table = _materials_table(options)
         force = options.get("grip_force", materials.GRIP_FORCE_N)
         if isinstance(force, bool) or not isinstance(force, int | float):
             raise ConfigError(f"backend_options.grip_force: expected a number of newtons, got {force!r}")

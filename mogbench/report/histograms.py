@@ -32,6 +32,13 @@ class Histogram:
     counts: tuple[int, ...]
     """Samples per N_g = 0, 1, ..."""
     source: str
+    variant: str = ""
+    """Which of the method's datasets, when ours has more than one (the model's name, e.g. 'mognet-paper')."""
+
+    @property
+    def name(self) -> str:
+        """The label with the variant, as tables show it: 'MOG-Net (mognet-paper)'."""
+        return f"{self.label} ({self.variant})" if self.variant else self.label
 
     @property
     def total(self) -> int:
@@ -85,7 +92,7 @@ def read_histogram(directory: str | Path) -> Histogram:
 def shipped_histograms(models_dir: Path) -> list[Histogram]:
     """Histograms of the shipped models (``mogbench/models/<name>/``) that have one: one row per
     dataset (models trained on the same data, e.g. ``mognet`` and ``mognet-plus``, give one), and
-    a second dataset of the same policy (``mognet-paper``'s) labelled with its model's name."""
+    a second dataset of the same policy (``mognet-paper``'s) named by its model (``variant``)."""
     out: list[Histogram] = []
     for d in sorted(p for p in Path(models_dir).glob("*") if (p / "model.json").is_file()):
         try:
@@ -95,5 +102,5 @@ def shipped_histograms(models_dir: Path) -> list[Histogram]:
         same_label = [o for o in out if o.label == h.label]
         if any(o.counts == h.counts for o in same_label):
             continue
-        out.append(replace(h, label=f"{h.label} ({d.name})") if same_label else h)
+        out.append(replace(h, variant=d.name) if same_label else h)
     return out

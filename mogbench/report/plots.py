@@ -115,17 +115,13 @@ def histogram_plot(ours: Sequence[Histogram], path: Path) -> Path:
     """One panel per dataset (MOG-Net, Rand-Net, then any other), ours and the paper's. A second
     dataset of ours for the same method ("MOG-Net (mognet-paper)") shares its method's panel."""
     plt = _pyplot()
-
-    def panel(label: str) -> str:
-        return label.split(" (")[0]
-
-    labels = list(PAPER_TABLE_I) + list(dict.fromkeys(panel(h.label) for h in ours if panel(h.label) not in PAPER_TABLE_I))
+    labels = list(PAPER_TABLE_I) + list(dict.fromkeys(h.label for h in ours if h.label not in PAPER_TABLE_I))
     fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.6), squeeze=False)
     for ax, label in zip(axes[0], labels):
-        mine = [h for h in ours if panel(h.label) == label]
+        mine = [h for h in ours if h.label == label]
         series = [(f"paper ({sum(PAPER_TABLE_I[label])})", PAPER_TABLE_I[label], PAPER_COLOUR)] \
             if label in PAPER_TABLE_I else []
-        series += [(f"mogbench{h.label[len(label):]} ({h.total})", h.counts, c)
+        series += [(f"mogbench{f' ({h.variant})' if h.variant else ''} ({h.total})", h.counts, c)
                    for h, c in zip(mine, _colours(len(mine)))]
         n_cls = max(len(s[1]) for s in series)
         x = np.arange(n_cls)

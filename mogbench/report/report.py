@@ -44,7 +44,7 @@ def histogram_table(ours: Sequence[Histogram]) -> str:
     n_cls = max([len(h.counts) for h in ours] + [len(v) for v in PAPER_TABLE_I.values()])
     header = "| Dataset | " + " | ".join(f"N_g = {c}" for c in range(n_cls)) + " | total |"
     rows = [header, "|---" * (n_cls + 2) + "|"]
-    entries = [(f"{k} (paper)", v) for k, v in PAPER_TABLE_I.items()] + [(f"{h.label} (mogbench)", h.counts)
+    entries = [(f"{k} (paper)", v) for k, v in PAPER_TABLE_I.items()] + [(f"{h.name} (mogbench)", h.counts)
                                                                          for h in ours]
     for name, counts in entries:
         cells = [str(counts[c]) if c < len(counts) else "-" for c in range(n_cls)]
@@ -138,7 +138,7 @@ def build_report(run_dirs: Sequence[str | Path], out_dir: str | Path, data_dirs:
         f"![dataset class histograms]({HISTOGRAMS_PNG})", "",
     ]
     if hists:
-        md += ["Ours from: " + "; ".join(f"{h.label}: `{h.source}`" for h in hists) + ".", ""]
+        md += ["Ours from: " + "; ".join(f"{h.name}: `{h.source}`" for h in hists) + ".", ""]
     else:
         md += ["No dataset of ours was found (no shipped model with a histogram, no `--data DIR`): "
                "only the paper's rows are shown.", ""]
