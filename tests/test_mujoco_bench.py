@@ -11,6 +11,13 @@ def test_bench_sim_reports_figures_from_real_picks():
     assert figures["real_time_factor"] > 0 and figures["real_time_factor_cpu"] > 0
     assert 5 < figures["robot_s_per_pick"] < 12
     assert figures["objects_in_box"] >= 1  # the scripted grasps are real, collision-free picks
+    # MuJoCo's stage timers, accumulated over the timed picks only
+    us = figures["us_per_step"]
+    assert us["mj_step"] > 0 and all(v >= 0 for v in us.values())
+    assert us["collision_broad"] + us["collision_narrow"] + us["solver"] < us["mj_step"]
+    assert 0 < figures["mj_step_share_of_cpu"] < 1
+    # 2 ms steps, 1 ms from the close to the release: a pick of 5-12 s is 2500-12000 steps
+    assert 2500 < figures["steps_per_pick"] < 12000
 
 
 def test_scripted_grasp_keeps_the_jaws_clear_of_other_objects():

@@ -8,6 +8,11 @@ width (12 directions), from the true state, without noise."""
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import mujoco
+    import numpy as np
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -49,6 +54,29 @@ def scripted_grasp(state):  # -> Grasp | None
     return None
 
 
+# MuJoCo's own stage timers (mjData.timer), reported per step so that a reader
+# sees where mj_step's time goes: collision, building the constraints and
+# their projection (J M^-1 J^T, which MuJoCo computes for the noslip pass),
+# and the solver (Newton plus noslip).
+STAGE_TIMERS = {
+    "mj_step": "mjTIMER_STEP",
+    "collision_broad": "mjTIMER_COL_BROAD",
+    "collision_narrow": "mjTIMER_COL_NARROW",
+    "constraint_make": "mjTIMER_POS_MAKE",
+    "constraint_project": "mjTIMER_POS_PROJECT",
+    "solver": "mjTIMER_CONSTRAINT",
+    "kinematics": "mjTIMER_POS_KINEMATICS",
+}
+
+
+def _stage_seconds(data: mujoco.MjData) -> np.ndarray:
+    """Cumulative seconds of each STAGE_TIMERS stage since the data was made."""
+    import mujoco
+    import numpy as np
+
+    return np.array([data.timer[int(getattr(mujoco.mjtTimer, t))].duration for t in STAGE_TIMERS.values()])
+
+
 def run_bench(args: argparse.Namespace) -> dict:
     import os
     import time
@@ -69,7 +97,8 @@ def run_bench(args: argparse.Namespace) -> dict:
     import mogbench.geometry.jaws  # noqa: F401  (loads its compiled kernels here, not inside the first timed pick)
     backend = MujocoBackend(object_set=args.objects, uncertainty=Uncertainty.none(), materials_table=table)
     wall_exec = cpu_exec = wall_reset = robot = 0.0
-    picks = in_box = failures = 0
+    picks = in_box = failures = steps = 0
+    stages = np.zeros(len(STAGE_TIMERS))
     n_objects = 0
     for seed in range(args.scenes):
         scene = load_scene(benchmark_scene_path(seed))
@@ -84,10 +113,14 @@ def run_bench(args: argparse.Namespace) -> dict:
             grasp = scripted_grasp(state)
             if grasp is None:
                 break
+            data = backend.data
+            before, n_before = _stage_seconds(data), data.timer[0].number
             t, c = time.perf_counter(), time.process_time()
             out = backend.execute(grasp)
             wall_exec += time.perf_counter() - t
             cpu_exec += time.process_time() - c
+            stages += _stage_seconds(data) - before
+            steps += data.timer[0].number - n_before
             robot += out.extra.get("motion_s", 0.0)
             picks += 1
             in_box += out.n_in_box
@@ -102,6 +135,10 @@ def run_bench(args: argparse.Namespace) -> dict:
         "wall_s_per_pick": round(wall_exec / picks, 4),
         "robot_s_per_pick": round(robot / picks, 3),
         "wall_s_per_reset": round(wall_reset / args.scenes, 4),
+        # MuJoCo's timers: mean microseconds per step, and mj_step's share of the pick's CPU
+        "us_per_step": {k: round(float(1e6 * v / max(steps, 1)), 2) for k, v in zip(STAGE_TIMERS, stages)},
+        "mj_step_share_of_cpu": round(float(stages[0]) / cpu_exec, 3),
+        "steps_per_pick": round(steps / picks),
         "picks": picks,
         "objects_in_box": in_box,
         "failed_picks": failures,
