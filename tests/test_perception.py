@@ -31,6 +31,7 @@ def test_synthetic_benchmark_scenes_meet_target():
         img = render_synthetic(truth, H, D435_OVERHEAD, noise_std=2.0, random_state=np.random.default_rng(seed))
         matches.append(match_to_truth(recover_state(img, D435_OVERHEAD, H), truth))
     frac, err = _aggregate(matches)
+    print(f"perception on 3 synthetic renders: {100 * frac:.1f} % recovered, mean vertex error {1000 * err:.3f} mm")
     assert frac >= 0.98 and err <= 2e-3, (frac, err)
 
 
@@ -72,5 +73,5 @@ def test_mujoco_benchmark_scenes_meet_target():
         matches.append(match_to_truth(recover_state(img, D435_OVERHEAD, H), scene.state()))
     frac, err = _aggregate(matches)
     print(f"perception on 10 benchmark scenes: {100 * frac:.1f} % recovered, mean vertex error {1000 * err:.3f} mm")
-    # Measured 97.9 % / 0.20 mm (see docs/perception.md); the target is 98 % / 2 mm.
+    # Measured 98.3 % / 0.19 mm (see docs/perception.md); the target is 98 % / 2 mm.
     assert frac >= 0.97 and err <= 2e-3, (frac, err)

@@ -5,7 +5,7 @@ from mogbench.camera import D435_OVERHEAD
 from mogbench.errors import PerceptionError
 from mogbench.perception.matching import match_to_truth
 from mogbench.perception.recover import recover_state
-from mogbench.perception.segmentation import hue_peaks, segment_objects
+from mogbench.perception.segmentation import SegmentationConfig, hue_peaks, segment_objects, split_touching
 from mogbench.perception.synthetic import palette, render_synthetic
 from mogbench.state import ObjectState, State
 
@@ -64,3 +64,58 @@ def test_empty_table_gives_no_objects_and_bad_images_are_refused():
         segment_objects(img.astype(np.float32))
     with pytest.raises(PerceptionError):
         recover_state(img[:100], D435_OVERHEAD, H)
+
+
+# The top-face mask of benchmark scene 2's object 10 (a lone trapezoid) as the
+# MuJoCo render segmented it: wall-fringe pixels classed as top face hang off
+# its upper left corner, touching it diagonally.
+LONE_FACE_WITH_FRINGE = [
+    ".......................................",
+    ".............#########################.",
+    "...........##.########################.",
+    "..........#..#########################.",
+    ".............#########################.",
+    "............#########################..",
+    "...........##########################..",
+    "..........###########################..",
+    ".........############################..",
+    ".........############################..",
+    "........#############################..",
+    ".......##############################..",
+    "......###############################..",
+    ".....################################..",
+    ".....################################..",
+    "....#################################..",
+    "...##################################..",
+    "..###################################..",
+    ".####################################..",
+    ".....################################..",
+    "...................##################..",
+    "................................#####..",
+    "...................................#...",
+    ".......................................",
+]
+
+
+def _mask(rows: list[str]) -> np.ndarray:
+    return np.array([[c == "#" for c in r] for r in rows], np.uint8)
+
+
+def test_fringe_pixels_do_not_split_a_lone_face():
+    # Before the notch search ignored spurs narrower than 3 px this face was cut in two
+    # (229 + 337 px), and perception reported 59 objects on a 58-object table.
+    mask = _mask(LONE_FACE_WITH_FRINGE)
+    pieces = split_touching(mask, SegmentationConfig())
+    assert len(pieces) == 1 and int(pieces[0].sum()) == int(mask.sum())
+
+
+def test_two_touching_faces_in_one_mask_are_still_cut_apart():
+    # The same face with a second convex face pressed against its right edge: a real notch.
+    face = np.pad(_mask(LONE_FACE_WITH_FRINGE), ((0, 0), (0, 30)))
+    other = np.zeros_like(face)
+    import cv2
+
+    cv2.fillPoly(other, [np.array([[37, 4], [62, 8], [58, 20], [37, 16]], np.int32)], 1)
+    pieces = split_touching(face | other, SegmentationConfig())
+    assert len(pieces) == 2
+    assert sorted(int(p.sum()) for p in pieces)[0] > 200  # the smaller piece is the second face, not a crumb

@@ -95,6 +95,11 @@ def _hull_excess(mask: np.ndarray) -> float:
     return float(cv2.contourArea(cv2.convexHull(c))) - float(cv2.contourArea(c))
 
 
+def _opened(mask: np.ndarray) -> np.ndarray:
+    """The region without its spurs narrower than 3 px (see split_touching)."""
+    return cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+
+
 def _deep_defects(contour: np.ndarray, min_depth: float) -> np.ndarray:
     if len(contour) < 8:
         return np.zeros(0, int)
@@ -156,11 +161,20 @@ def split_touching(mask: np.ndarray, config: SegmentationConfig, depth: int = 0)
     the ends of the contact; the contact runs between two of them, or along
     the continuation of an edge at one of them (when the other end is not
     reflex). The candidate cut whose pieces are most convex wins."""
-    contour = _largest_contour(mask)
+    # Notches are looked for on the region opened by a 3x3 square: a wall or
+    # fringe pixel classed as top face and touching the face at one corner is
+    # a 1-2 px spur whose hull excess and convexity defect look like two
+    # touching objects' notch, and a lone convex prism was cut in two by it
+    # (benchmark scenes 2 and 3). The V-shaped notch between two touching
+    # convex objects survives the opening; the cuts are made in the region itself.
+    opened = _opened(mask)
+    if not opened.any():
+        return [mask]
+    contour = _largest_contour(opened)
     far = _deep_defects(contour, config.split_min_defect_px)
     if len(far) == 0 or depth >= config.max_split_depth:
         return [mask]
-    excess0 = _hull_excess(mask)
+    excess0 = _hull_excess(opened)
     # A digitised convex object has a few px^2 of hull excess along its edges;
     # the notches of two touching objects are bigger.
     if excess0 < max(config.split_min_excess_px, config.split_min_excess_frac * float(mask.sum())):
@@ -186,7 +200,8 @@ def split_touching(mask: np.ndarray, config: SegmentationConfig, depth: int = 0)
         pieces = _cut(mask, p, q, config.min_area_px)
         if pieces is None:
             continue
-        score = sum(_hull_excess(pc) for pc in pieces) + 0.25 * np.linalg.norm(q - p)
+        opened_pieces = [_opened(pc) for pc in pieces]
+        score = sum(_hull_excess(o) for o in opened_pieces if o.any()) + 0.25 * np.linalg.norm(q - p)
         if score < best_score:
             best, best_score = pieces, score
     if best is None:
