@@ -117,3 +117,24 @@ def test_two_runs_of_one_method_are_compared_apart_and_a_second_reference_is_ref
     assert diffs == {"x": pytest.approx(-1.0), "x@b": pytest.approx(-5.0)}
     with pytest.raises(ResultsError, match="two runs of the reference method 'mognet'"):
         distinct([ref, base, ref], ["t", "a", "b"])
+
+
+def test_any_method_or_run_can_be_the_reference():
+    from mogbench.harness.paired import distinct
+    from mogbench.harness.table import paired_block
+
+    def summary(method, values):
+        return {"method": method, "label": method.upper(),
+                "episodes": [{"scene": f"s{k}", "picks_per_hour": v, "success_rate": 50.0} for k, v in enumerate(values)]}
+
+    walk, method, sog = summary("groups", [10, 20, 30]), summary("groups", [14, 22, 36]), summary("sog", [9, 19, 28])
+    # two runs of one method: the second is named groups@<run> and can be the reference
+    runs = distinct([walk, method, sog], ["walk_ablation", "shipped", "t2"], reference="groups@shipped")
+    diffs = {p.b: p.mean for p in paired_table(runs, reference="groups@shipped", metrics=("picks_per_hour",))}
+    assert diffs == {"groups": pytest.approx(4.0), "sog": pytest.approx(16 / 3)}  # [4, 2, 6] and [5, 3, 8]
+    assert "GROUPS [shipped] minus each method" in paired_block(runs, "groups@shipped")
+    # a plain reference given twice is as ambiguous as mognet given twice
+    with pytest.raises(ResultsError, match="two runs of the reference method 'groups'"):
+        distinct([walk, method], ["a", "b"], reference="groups")
+    with pytest.raises(ResultsError, match="compare 'nope' with the others"):
+        paired_table(runs, reference="nope")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from mogbench.harness.paired import REFERENCE
+
 HELP = "print Table II from saved results directories"
 
 
@@ -15,8 +17,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="score decluttering runs with a MOGB protocol's metrics: pta (Pick-Transferring-All is "
                    "the decluttering episode itself, docs/protocols.md); reads the runs' episode files")
     p.add_argument("--paired", action="store_true",
-                   help="also the per-scene paired differences MOG-Net minus each method (PPH, success rate; "
-                   "paired t and bootstrap 95%% CIs) and the orderings (markdown and json)")
+                   help="also the per-scene paired differences of the reference minus each method (PPH, success "
+                   "rate; paired t and bootstrap 95%% CIs) and the orderings (markdown and json)")
+    p.add_argument("--reference", default=REFERENCE, metavar="METHOD",
+                   help="with --paired: the method every other is compared with (default mognet); a method's "
+                   "second and later runs are named METHOD@RUN_DIR_NAME")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
             from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_block
 
-            print("\n" + paired_block(distinct(summaries, names)))
+            print("\n" + paired_block(distinct(summaries, names, args.reference), args.reference))
     elif args.format == "json":
         doc: object = [{"run": str(p), "method": s["method"], "metrics": s["metrics"]}
                        for p, s in zip(paths, summaries)]
@@ -50,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
             from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_json
 
-            doc = {"runs": doc, **paired_json(distinct(summaries, names))}
+            doc = {"runs": doc, **paired_json(distinct(summaries, names, args.reference), args.reference)}
         print(json.dumps(doc, indent=1))
     else:
         w = csv.writer(sys.stdout, lineterminator="\n")

@@ -105,18 +105,18 @@ def compare(sa: Mapping, sb: Mapping, metric: str, random_state: np.random.Gener
                              metric, common, random_state)
 
 
-def distinct(summaries: Sequence[Mapping], run_names: Sequence[str]) -> list[dict]:
+def distinct(summaries: Sequence[Mapping], run_names: Sequence[str], reference: str = REFERENCE) -> list[dict]:
     """The summaries with unique ``method`` keys, which every comparison here
     is keyed by: a method's second and later runs (another model, reading of
     the conditions or object set) become ``method@run`` with ``[run]`` added
-    to their label. A repeated reference is an error: which run would be
-    MOG-Net's?"""
+    to their label. A repeated ``reference`` is an error: which run would be
+    the one every method is compared with?"""
     out: list[dict] = []
     seen: dict[str, str] = {}
     for s, run in zip(summaries, run_names, strict=True):
         m = s["method"]
         if m in seen:
-            if m == REFERENCE:
+            if m == reference:
                 raise ResultsError(f"two runs of the reference method {m!r} ({seen[m]} and {run}): paired statistics "
                                    "compare every method with one of them; give one")
             s = {**s, "method": f"{m}@{run}", "label": f"{s.get('label', m)} [{run}]"}

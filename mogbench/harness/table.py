@@ -7,6 +7,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict
 
 from mogbench.harness.metrics import LABELS, METRICS
+from mogbench.harness.paired import REFERENCE
 from mogbench.methods.base import PaperRow
 
 DECIMALS = {"success_rate": 1, "picks_per_hour": 1, "grasped_per_attempt": 2, "planning_time_s": 2,
@@ -57,18 +58,18 @@ def _in_table_order(summaries: Sequence[Mapping]) -> list[Mapping]:
     return sorted(summaries, key=lambda s: order.get(s["method"], len(order)))
 
 
-def paired_block(summaries: Sequence[Mapping]) -> str:
-    """The paired comparisons (``harness.paired``) as a Markdown block."""
+def paired_block(summaries: Sequence[Mapping], reference: str = REFERENCE) -> str:
+    """The paired comparisons (``harness.paired``), ``reference`` minus each method, as a Markdown block."""
     from mogbench.harness.paired import paired_markdown
 
-    return paired_markdown(_in_table_order(summaries))
+    return paired_markdown(_in_table_order(summaries), reference)
 
 
-def paired_json(summaries: Sequence[Mapping]) -> dict:
+def paired_json(summaries: Sequence[Mapping], reference: str = REFERENCE) -> dict:
     from mogbench.harness.paired import PAIRED_METRICS, ordering, paired_table
 
     ss = _in_table_order(summaries)
-    out: dict = {"paired": [p.to_json() for p in paired_table(ss)], "ordering": {}}
+    out: dict = {"paired": [p.to_json() for p in paired_table(ss, reference)], "ordering": {}}
     for m in PAIRED_METRICS:
         order, sep = ordering(ss, m)
         out["ordering"][m] = {"order": order, "separated": [[p.a, p.b] for p in sep]}
