@@ -1,3 +1,4 @@
+import cv2
 import numpy as np
 import pytest
 
@@ -113,8 +114,6 @@ def test_two_touching_faces_in_one_mask_are_still_cut_apart():
     # The same face with a second convex face pressed against its right edge: a real notch.
     face = np.pad(_mask(LONE_FACE_WITH_FRINGE), ((0, 0), (0, 30)))
     other = np.zeros_like(face)
-    import cv2
-
     cv2.fillPoly(other, [np.array([[37, 4], [62, 8], [58, 20], [37, 16]], np.int32)], 1)
     pieces = split_touching(face | other, SegmentationConfig())
     assert len(pieces) == 2

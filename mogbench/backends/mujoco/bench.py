@@ -69,12 +69,13 @@ STAGE_TIMERS = {
 }
 
 
-def _stage_seconds(data: mujoco.MjData) -> np.ndarray:
-    """Cumulative seconds of each STAGE_TIMERS stage since the data was made."""
+def _stage_totals(data: mujoco.MjData) -> tuple[np.ndarray, int]:
+    """Cumulative seconds of each STAGE_TIMERS stage since the data was made, and the steps taken."""
     import mujoco
     import numpy as np
 
-    return np.array([data.timer[int(getattr(mujoco.mjtTimer, t))].duration for t in STAGE_TIMERS.values()])
+    seconds = np.array([data.timer[int(getattr(mujoco.mjtTimer, t))].duration for t in STAGE_TIMERS.values()])
+    return seconds, int(data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].number)
 
 
 def run_bench(args: argparse.Namespace) -> dict:
@@ -113,14 +114,14 @@ def run_bench(args: argparse.Namespace) -> dict:
             grasp = scripted_grasp(state)
             if grasp is None:
                 break
-            data = backend.data
-            before, n_before = _stage_seconds(data), data.timer[0].number
+            before, n_before = _stage_totals(backend.data)
             t, c = time.perf_counter(), time.process_time()
             out = backend.execute(grasp)
             wall_exec += time.perf_counter() - t
             cpu_exec += time.process_time() - c
-            stages += _stage_seconds(data) - before
-            steps += data.timer[0].number - n_before
+            after, n_after = _stage_totals(backend.data)
+            stages += after - before
+            steps += n_after - n_before
             robot += out.extra.get("motion_s", 0.0)
             picks += 1
             in_box += out.n_in_box
