@@ -31,3 +31,15 @@ def test_scripted_grasp_keeps_the_jaws_clear_of_other_objects():
     for s in (-1, 1):
         pad = shapely.Point(np.array([g.x, g.y]) + s * 0.0485 * ax).buffer(0.004)
         assert not any(p.intersects(pad) for p in polys)
+
+
+def test_bench_sim_splits_the_pick_into_its_phases():
+    figures = run_bench(argparse.Namespace(scenes=1, picks=2, objects="frictional"))
+    phases = figures["phases"]
+    assert {"transit to the grasp", "descent", "closing", "lift", "transit to the box", "release"} <= set(phases)
+    # the phases are the timed picks' servo loops: nearly all of their CPU, never more
+    share = sum(p["cpu_share"] for p in phases.values())
+    assert 0.7 < share <= 1.0
+    # a held step (1 ms, objects in the jaws) costs more than an empty-handed one (2 ms)
+    assert phases["transit to the box"]["us_per_step"] > phases["transit to the grasp"]["us_per_step"]
+    assert phases["transit to the grasp"]["real_time_factor_cpu"] > phases["transit to the box"]["real_time_factor_cpu"]

@@ -23,7 +23,7 @@ from . import materials
 from .kinematics import IKError
 from .outcome import TABLE_AREA, ObjectPlacement, classify, in_box, on_table, reachable_area
 from .gripper_control import GripperRequest
-from .pick import Cell, run_pick_cycle
+from .pick import Cell, PhaseCost, run_pick_cycle
 from .timing import DEFAULT_TIME_MODEL, TimeModel
 from .world import ARM_LINKS, FLOOR_Z, PAD_GEOMS, STORE_PITCH, STORE_XY, build_world, render_overhead
 
@@ -261,6 +261,11 @@ class MujocoBackend:
     def render(self) -> np.ndarray:
         self._require()
         return render_overhead(self.model, self.data, D435_OVERHEAD)
+
+    def phase_costs(self) -> dict[str, PhaseCost]:
+        """CPU, steps and simulated time per phase of the pick cycle since the
+        last reset (``bench sim`` reports them)."""
+        return dict(self._require().phase_costs)
 
     # --- internals -------------------------------------------------------------------------
 

@@ -100,6 +100,7 @@ def run_bench(args: argparse.Namespace) -> dict:
     wall_exec = cpu_exec = wall_reset = robot = 0.0
     picks = in_box = failures = steps = 0
     stages = np.zeros(len(STAGE_TIMERS))
+    phases: dict[str, list[float]] = {}  # name -> [cpu s, steps, robot s]
     n_objects = 0
     for seed in range(args.scenes):
         scene = load_scene(benchmark_scene_path(seed))
@@ -126,6 +127,11 @@ def run_bench(args: argparse.Namespace) -> dict:
             picks += 1
             in_box += out.n_in_box
             failures += out.failure is not None
+        for name, cost in backend.phase_costs().items():
+            acc = phases.setdefault(name, [0.0, 0, 0.0])
+            acc[0] += cost.cpu_s
+            acc[1] += cost.steps
+            acc[2] += cost.robot_s
     backend.close()
     return {
         # wall-clock figure, and the same per CPU second of this process (one
@@ -140,6 +146,16 @@ def run_bench(args: argparse.Namespace) -> dict:
         "us_per_step": {k: round(float(1e6 * v / max(steps, 1)), 2) for k, v in zip(STAGE_TIMERS, stages)},
         "mj_step_share_of_cpu": round(float(stages[0]) / cpu_exec, 3),
         "steps_per_pick": round(steps / picks),
+        # per phase of the cycle: its share of the pick's CPU, its step cost
+        # and its own real-time factor (1 ms steps from the close to the release)
+        "phases": {
+            name: {
+                "cpu_share": round(cpu / cpu_exec, 3),
+                "us_per_step": round(1e6 * cpu / max(n, 1), 1),
+                "real_time_factor_cpu": round(sim / cpu, 1) if cpu > 0 else None,
+            }
+            for name, (cpu, n, sim) in phases.items()
+        },
         "picks": picks,
         "objects_in_box": in_box,
         "failed_picks": failures,

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
@@ -83,6 +84,17 @@ def flange_pose(base_xy: tuple[float, float], x: float, y: float, theta: float, 
     return Pose(np.array([x - base_xy[0], y - base_xy[1], pad_z + PAD_BOTTOM_OFFSET]), top_down_rotation(theta))
 
 
+@dataclass
+class PhaseCost:
+    """What one phase of the cycle has cost so far, summed over every run of it."""
+
+    cpu_s: float = 0.0
+    """CPU time of this process inside the phase (MuJoCo and the servo loop)."""
+    steps: int = 0
+    robot_s: float = 0.0
+    """Simulated time."""
+
+
 class Cell:
     """Drives one compiled world through pick cycles."""
 
@@ -110,11 +122,15 @@ class Cell:
         self.command_gripper(self.request(0.0, time_model.gripper_open_speed))
         self.track_speed = False
         self.peak_speed = 0.0
+        self.phase_costs: dict[str, PhaseCost] = {}
+        """Per phase name, for ``bench sim``: where a pick's CPU goes."""
         self.obj_qpos = np.array([handles.object_qpos[i] for i in handles.object_ids])
         self.obj_dof = np.array([handles.object_dof[i] for i in handles.object_ids])
         self._obj_lin_dof = self.obj_dof[:, None] + np.arange(3) if len(self.obj_dof) else np.zeros((0, 3), int)
         self._obj_vel_idx = self.obj_dof[:, None] + np.arange(6) if len(self.obj_dof) else np.zeros((0, 6), int)
         self._obj_pos_idx = self.obj_qpos[:, None] + np.arange(3) if len(self.obj_qpos) else np.zeros((0, 3), int)
+        contiguous = len(self.obj_dof) > 0 and bool(np.all(self.obj_dof == self.obj_dof[0] + 6 * np.arange(len(self.obj_dof))))
+        self._obj_dof_block = (int(self.obj_dof[0]), int(self.obj_dof[0]) + 6 * len(self.obj_dof)) if contiguous else None
 
     @contextlib.contextmanager
     def timestep(self, dt: float) -> Iterator[float]:
@@ -227,39 +243,65 @@ class Cell:
         ctrl[:] = d.ctrl
         ctrl[:, h.arm_pos_act] = traj.q
         ctrl[:, h.arm_vel_act] = traj.qd
-        g_act, actuate = h.gripper_act, self.gripper.actuate
-        # plain ints and the arrays themselves: this loop runs ~9000 times a pick
+        # This loop runs ~7000 times a pick and its Python costs about a tenth
+        # of the pick's CPU: everything it touches is a local, scalars are
+        # read with .item() (a Python float, no numpy scalar), and the
+        # gripper's command goes straight into mjData.ctrl.
+        g_act, actuate, step = int(h.gripper_act), self.gripper.actuate, mujoco.mj_step
         q0, q1 = (int(i) for i in h.finger_qpos) if len(h.finger_qpos) else (0, 0)
         v0, v1 = (int(i) for i in self._finger_dof) if len(self._finger_dof) else (0, 0)
-        qpos, qvel = d.qpos, d.qvel
+        qpos, qvel, d_ctrl = d.qpos.item, d.qvel.item, d.ctrl
         dt = m.opt.timestep
         track = self.track_speed
         record = self.recorder
-        check_every = max(1, round(CHECK_S / m.opt.timestep))
-        sanity_every = max(1, round(SANITY_S / m.opt.timestep))
-        for k in range(n):
-            ctrl[k, g_act] = actuate(float(qpos[q0] + qpos[q1]), float(qvel[v0] + qvel[v1]), dt)
-            d.ctrl[:] = ctrl[k]
-            mujoco.mj_step(m, d)
-            if track:
-                self._track_peak_speed()
-            if record is not None and d.time >= self._next_record:
-                record(d)
-                self._next_record = d.time + self.record_period_s
-            if k % sanity_every == sanity_every - 1 or k == n - 1:
-                self._check_sane(phase)
-            if k % check_every == check_every - 1 or k == n - 1:
-                if watch is not None:
-                    reason = watch()
-                    if reason is not None:
-                        raise PickAborted(reason, "blocked")
-                if stop_when is not None and stop_when():
-                    break
+        check_every = max(1, round(CHECK_S / dt))
+        sanity_every = max(1, round(SANITY_S / dt))
+        to_check, to_sanity = check_every, sanity_every
+        last = n - 1
+        step_timer = d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
+        cpu0, time0, steps0 = time.process_time(), d.time, step_timer.number
+        try:
+            for k in range(n):
+                d_ctrl[:] = ctrl[k]
+                d_ctrl[g_act] = actuate(qpos(q0) + qpos(q1), qvel(v0) + qvel(v1), dt)
+                step(m, d)
+                if track:
+                    self._track_peak_speed()
+                if record is not None and d.time >= self._next_record:
+                    record(d)
+                    self._next_record = d.time + self.record_period_s
+                to_sanity -= 1
+                if to_sanity == 0 or k == last:
+                    to_sanity = sanity_every
+                    self._check_sane(phase)
+                to_check -= 1
+                if to_check == 0 or k == last:
+                    to_check = check_every
+                    if watch is not None:
+                        reason = watch()
+                        if reason is not None:
+                            raise PickAborted(reason, "blocked")
+                    if stop_when is not None and stop_when():
+                        break
+        finally:
+            cost = self.phase_costs.setdefault(phase, PhaseCost())
+            cost.cpu_s += time.process_time() - cpu0
+            cost.steps += step_timer.number - steps0
+            cost.robot_s += d.time - time0
 
     def _track_peak_speed(self) -> None:
         if len(self.obj_dof):
-            v = self.data.qvel[self._obj_lin_dof]
+            v = self._obj_lin_vel()
             self.peak_speed = max(self.peak_speed, float(np.sqrt((v * v).sum(axis=1).max())))
+
+    def _obj_lin_vel(self) -> np.ndarray:
+        """The objects' linear velocities (n x 3); a strided view of qvel when
+        their free joints' dofs are one block, as the world builder lays them
+        out (read every step while the jaws close)."""
+        if self._obj_dof_block is not None:
+            lo, hi = self._obj_dof_block
+            return self.data.qvel[lo:hi].reshape(-1, 6)[:, :3]
+        return self.data.qvel[self._obj_lin_dof]
 
     # --- watchers --------------------------------------------------------------------------
 
