@@ -133,6 +133,11 @@ def test_any_method_or_run_can_be_the_reference():
     diffs = {p.b: p.mean for p in paired_table(runs, reference="groups@shipped", metrics=("picks_per_hour",))}
     assert diffs == {"groups": pytest.approx(4.0), "sog": pytest.approx(16 / 3)}  # [4, 2, 6] and [5, 3, 8]
     assert "GROUPS [shipped] minus each method" in paired_block(runs, "groups@shipped")
+    # ... and so can the first of them, named groups@<its run>, the other keeping its plain name
+    runs = distinct([method, walk, sog], ["shipped", "walk_ablation", "t2"], reference="groups@shipped")
+    assert [r["method"] for r in runs] == ["groups@shipped", "groups", "sog"]
+    diffs = {p.b: p.mean for p in paired_table(runs, reference="groups@shipped", metrics=("picks_per_hour",))}
+    assert diffs == {"groups": pytest.approx(4.0), "sog": pytest.approx(16 / 3)}
     # a plain reference given twice is as ambiguous as mognet given twice
     with pytest.raises(ResultsError, match="two runs of the reference method 'groups'"):
         distinct([walk, method], ["a", "b"], reference="groups")

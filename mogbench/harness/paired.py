@@ -109,16 +109,21 @@ def distinct(summaries: Sequence[Mapping], run_names: Sequence[str], reference: 
     """The summaries with unique ``method`` keys, which every comparison here
     is keyed by: a method's second and later runs (another model, reading of
     the conditions or object set) become ``method@run`` with ``[run]`` added
-    to their label. A repeated ``reference`` is an error: which run would be
-    the one every method is compared with?"""
+    to their label. A ``reference`` of the form ``method@run`` names that run,
+    whichever place it has (the first too). A repeated plain ``reference`` is
+    an error: which run would be the one every method is compared with?"""
+    named = reference.partition("@")[2] if "@" in reference else None
+    named_method = reference.partition("@")[0]
     out: list[dict] = []
     seen: dict[str, str] = {}
     for s, run in zip(summaries, run_names, strict=True):
         m = s["method"]
-        if m in seen:
+        if m == named_method and run == named:
+            s = {**s, "method": reference, "label": f"{s.get('label', m)} [{run}]"}
+        elif m in seen:
             if m == reference:
                 raise ResultsError(f"two runs of the reference method {m!r} ({seen[m]} and {run}): paired statistics "
-                                   "compare every method with one of them; give one")
+                                   f"compare every method with one of them; give one, or --reference {m}@RUN_DIR_NAME")
             s = {**s, "method": f"{m}@{run}", "label": f"{s.get('label', m)} [{run}]"}
         else:
             seen[m] = run
