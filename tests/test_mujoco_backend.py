@@ -260,15 +260,3 @@ def test_in_band_fractions_match_the_whole_true_state():
         assert b._in_band_fractions(grasp) == expected
         seen += len(expected)
     assert seen > 12  # the grasps reach into neighbours too
-
-
-def test_object_velocity_view_reads_the_same_dofs_as_the_index():
-    # The peak-speed tracker reads the objects' linear velocities through a
-    # strided view of qvel; it must see exactly the dofs the index names.
-    b = fresh()
-    cell = b._cell
-    assert cell._obj_dof_block is not None
-    b.data.qvel[:] = np.random.default_rng(0).normal(size=b.model.nv)
-    np.testing.assert_array_equal(cell._obj_lin_vel(), b.data.qvel[cell._obj_lin_dof])
-    cell._obj_dof_block = None  # the fallback for a layout that is not one block
-    np.testing.assert_array_equal(cell._obj_lin_vel(), b.data.qvel[cell._obj_lin_dof])

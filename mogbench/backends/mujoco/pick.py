@@ -129,8 +129,6 @@ class Cell:
         self._obj_lin_dof = self.obj_dof[:, None] + np.arange(3) if len(self.obj_dof) else np.zeros((0, 3), int)
         self._obj_vel_idx = self.obj_dof[:, None] + np.arange(6) if len(self.obj_dof) else np.zeros((0, 6), int)
         self._obj_pos_idx = self.obj_qpos[:, None] + np.arange(3) if len(self.obj_qpos) else np.zeros((0, 3), int)
-        contiguous = len(self.obj_dof) > 0 and bool(np.all(self.obj_dof == self.obj_dof[0] + 6 * np.arange(len(self.obj_dof))))
-        self._obj_dof_block = (int(self.obj_dof[0]), int(self.obj_dof[0]) + 6 * len(self.obj_dof)) if contiguous else None
 
     @contextlib.contextmanager
     def timestep(self, dt: float) -> Iterator[float]:
@@ -243,40 +241,31 @@ class Cell:
         ctrl[:] = d.ctrl
         ctrl[:, h.arm_pos_act] = traj.q
         ctrl[:, h.arm_vel_act] = traj.qd
-        # This loop runs ~7000 times a pick and its Python costs about a tenth
-        # of the pick's CPU: everything it touches is a local, scalars are
-        # read with .item() (a Python float, no numpy scalar), and the
-        # gripper's command goes straight into mjData.ctrl.
-        g_act, actuate, step = int(h.gripper_act), self.gripper.actuate, mujoco.mj_step
+        g_act, actuate = h.gripper_act, self.gripper.actuate
+        # plain ints and the arrays themselves: this loop runs ~9000 times a pick
         q0, q1 = (int(i) for i in h.finger_qpos) if len(h.finger_qpos) else (0, 0)
         v0, v1 = (int(i) for i in self._finger_dof) if len(self._finger_dof) else (0, 0)
-        qpos, qvel, d_ctrl = d.qpos.item, d.qvel.item, d.ctrl
+        qpos, qvel = d.qpos, d.qvel
         dt = m.opt.timestep
         track = self.track_speed
         record = self.recorder
-        check_every = max(1, round(CHECK_S / dt))
-        sanity_every = max(1, round(SANITY_S / dt))
-        to_check, to_sanity = check_every, sanity_every
-        last = n - 1
+        check_every = max(1, round(CHECK_S / m.opt.timestep))
+        sanity_every = max(1, round(SANITY_S / m.opt.timestep))
         step_timer = d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
         cpu0, time0, steps0 = time.process_time(), d.time, step_timer.number
         try:
             for k in range(n):
-                d_ctrl[:] = ctrl[k]
-                d_ctrl[g_act] = actuate(qpos(q0) + qpos(q1), qvel(v0) + qvel(v1), dt)
-                step(m, d)
+                ctrl[k, g_act] = actuate(float(qpos[q0] + qpos[q1]), float(qvel[v0] + qvel[v1]), dt)
+                d.ctrl[:] = ctrl[k]
+                mujoco.mj_step(m, d)
                 if track:
                     self._track_peak_speed()
                 if record is not None and d.time >= self._next_record:
                     record(d)
                     self._next_record = d.time + self.record_period_s
-                to_sanity -= 1
-                if to_sanity == 0 or k == last:
-                    to_sanity = sanity_every
+                if k % sanity_every == sanity_every - 1 or k == n - 1:
                     self._check_sane(phase)
-                to_check -= 1
-                if to_check == 0 or k == last:
-                    to_check = check_every
+                if k % check_every == check_every - 1 or k == n - 1:
                     if watch is not None:
                         reason = watch()
                         if reason is not None:
@@ -291,17 +280,8 @@ class Cell:
 
     def _track_peak_speed(self) -> None:
         if len(self.obj_dof):
-            v = self._obj_lin_vel()
+            v = self.data.qvel[self._obj_lin_dof]
             self.peak_speed = max(self.peak_speed, float(np.sqrt((v * v).sum(axis=1).max())))
-
-    def _obj_lin_vel(self) -> np.ndarray:
-        """The objects' linear velocities (n x 3); a strided view of qvel when
-        their free joints' dofs are one block, as the world builder lays them
-        out (read every step while the jaws close)."""
-        if self._obj_dof_block is not None:
-            lo, hi = self._obj_dof_block
-            return self.data.qvel[lo:hi].reshape(-1, 6)[:, :3]
-        return self.data.qvel[self._obj_lin_dof]
 
     # --- watchers --------------------------------------------------------------------------
 
