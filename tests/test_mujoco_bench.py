@@ -43,3 +43,19 @@ def test_bench_sim_splits_the_pick_into_its_phases():
     # a held step (1 ms, objects in the jaws) costs more than an empty-handed one (2 ms)
     assert phases["transit to the box"]["us_per_step"] > phases["transit to the grasp"]["us_per_step"]
     assert phases["transit to the grasp"]["real_time_factor_cpu"] > phases["transit to the box"]["real_time_factor_cpu"]
+
+
+def test_bench_cli_prints_a_table_of_rows_one_row_per_line(capsys, monkeypatch):
+    import types
+
+    from mogbench.cli import bench as cli_bench
+
+    fake = types.SimpleNamespace(run_bench=lambda args: {
+        "picks": 3, "phases": {"lift": {"cpu_share": 0.25, "us_per_step": 55.0}, "release": {"cpu_share": 0.06}}})
+    monkeypatch.setattr(cli_bench.importlib, "import_module", lambda name: fake)
+    assert cli_bench.run(argparse.Namespace(_bench_module="x", json=False)) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["picks", "3"]
+    assert lines[1] == "phases"
+    assert lines[2].split() == ["lift", "cpu_share", "0.25", "us_per_step", "55.0"]
+    assert lines[3].split() == ["release", "cpu_share", "0.06"]

@@ -42,5 +42,12 @@ def run(args: argparse.Namespace) -> int:
     else:
         width = max(len(k) for k in figures)
         for k, v in figures.items():
-            print(f"{k:<{width}}  {v}")
+            if isinstance(v, dict) and v and all(isinstance(x, dict) for x in v.values()):
+                # a table of rows (bench sim's phases): one line per row
+                print(k)
+                inner = max(len(str(r)) for r in v)
+                for row, cols in v.items():
+                    print(f"  {row:<{inner}}  " + "  ".join(f"{c} {x}" for c, x in cols.items()))
+            else:
+                print(f"{k:<{width}}  {v}")
     return 0
