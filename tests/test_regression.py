@@ -66,3 +66,17 @@ def test_a_baseline_of_another_cell_is_refused(tmp_path):
     save_baseline(p, figs, "ci.toml")  # a baseline that does not say its cell is not taken for this one
     with pytest.raises(ResultsError, match="another simulated cell"):
         check_same_cell(load_baseline(p), materials.cell_digest(), p)
+
+
+def test_the_report_says_when_the_engine_differs_from_the_baselines(tmp_path):
+    from mogbench.harness.regression import engine_note, engine_version
+
+    p = tmp_path / "b.json"
+    figs = {"sog": {"success_rate": 1.0, "cleared_pct": 2.0, "robot_pph": 3.0, "picks_per_hour": 2.9}}
+    save_baseline(p, figs, "ci.toml", engine=engine_version())
+    assert load_baseline(p)["engine"].startswith("mujoco ")
+    assert engine_note(load_baseline(p), engine_version()) is None
+    note = engine_note(load_baseline(p), "mujoco 9.9.9")
+    assert note is not None and engine_version() in note and "mujoco 9.9.9" in note
+    save_baseline(p, figs, "ci.toml")  # an older baseline, without the field
+    assert "unrecorded" in engine_note(load_baseline(p), engine_version())

@@ -96,13 +96,15 @@ def load_baseline(path: Path) -> dict:
 
 
 def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config: str,
-                  cell: str | None = None) -> None:
+                  cell: str | None = None, engine: str | None = None) -> None:
     """``cell``: the simulated cell's materials digest (``materials.cell_digest``), so that a
-    baseline is never compared with figures from another cell."""
+    baseline is never compared with figures from another cell. ``engine``: the physics
+    engine's version (``engine_version()``), so that a comparison can say when it changed."""
     write_json_atomic(Path(path), {
         "schema": BASELINE_SCHEMA,
         "config": config,
         "cell": cell,
+        "engine": engine,
         "tolerances": {k: {"kind": kind, "drop": tol} for k, (kind, tol) in TOLERANCES.items()},
         "methods": {m: dict(f) for m, f in sorted(figures.items())},
     })
@@ -114,6 +116,24 @@ def check_same_cell(baseline: Mapping, cell: str | None, path: Path) -> None:
         raise ResultsError(f"{path}: the baseline was measured in another simulated cell (materials "
                            f"{baseline.get('cell')!r}, this run {cell!r}); if the cell changed on purpose, "
                            "refresh it with: python -m mogbench regress --update")
+
+
+def engine_version() -> str:
+    """The simulator the figures come from, e.g. ``mujoco 4.0.1``."""
+    import mujoco
+
+    return f"mujoco {mujoco.__version__}"
+
+
+def engine_note(baseline: Mapping, engine: str) -> str | None:
+    """A line for the report when the baseline was measured with another engine version:
+    the same cell and code can give other figures under another MuJoCo (pyproject.toml pins
+    the version every committed result was produced with)."""
+    recorded = baseline.get("engine")
+    if recorded == engine:
+        return None
+    return (f"note: the baseline was measured with {recorded or 'an unrecorded engine version'}, this run "
+            f"with {engine}; a change of engine alone can move these figures")
 
 
 def format_checks(checks: Sequence[Check]) -> str:
