@@ -15,7 +15,7 @@ def test_bench_sim_reports_figures_from_real_picks():
     us = figures["us_per_step"]
     assert us["mj_step"] > 0 and all(v >= 0 for v in us.values())
     assert us["collision_broad"] + us["collision_narrow"] + us["solver"] < us["mj_step"]
-    assert 0 < figures["mj_step_share_of_cpu"] < 1
+    assert 0 < figures["mj_step_share_of_wall"] < 1  # both on the wall clock: true under any load
     # 2 ms steps, 1 ms from the close to the release: a pick of 5-12 s is 2500-12000 steps
     assert 2500 < figures["steps_per_pick"] < 12000
 

@@ -142,9 +142,10 @@ def run_bench(args: argparse.Namespace) -> dict:
         "wall_s_per_pick": round(wall_exec / picks, 4),
         "robot_s_per_pick": round(robot / picks, 3),
         "wall_s_per_reset": round(wall_reset / args.scenes, 4),
-        # MuJoCo's timers: mean microseconds per step, and mj_step's share of the pick's CPU
+        # MuJoCo's timers: mean microseconds per step, and mj_step's share of the pick's wall time
+        # (the timers run on the wall clock, so a share of CPU time exceeds 1 on a loaded machine)
         "us_per_step": {k: round(float(1e6 * v / max(steps, 1)), 2) for k, v in zip(STAGE_TIMERS, stages)},
-        "mj_step_share_of_cpu": round(float(stages[0]) / cpu_exec, 3),
+        "mj_step_share_of_wall": round(float(stages[0]) / wall_exec, 3),
         "steps_per_pick": round(steps / picks),
         # per phase of the cycle: its share of the pick's CPU, its step cost
         # and its own real-time factor (1 ms steps from the close to the release)
