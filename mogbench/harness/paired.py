@@ -112,13 +112,12 @@ def distinct(summaries: Sequence[Mapping], run_names: Sequence[str], reference: 
     to their label. A ``reference`` of the form ``method@run`` names that run,
     whichever place it has (the first too). A repeated plain ``reference`` is
     an error: which run would be the one every method is compared with?"""
-    named = reference.partition("@")[2] if "@" in reference else None
-    named_method = reference.partition("@")[0]
+    named_method, at, named_run = reference.partition("@")
     out: list[dict] = []
     seen: dict[str, str] = {}
     for s, run in zip(summaries, run_names, strict=True):
         m = s["method"]
-        if m == named_method and run == named:
+        if at and m == named_method and run == named_run:
             s = {**s, "method": reference, "label": f"{s.get('label', m)} [{run}]"}
         elif m in seen:
             if m == reference:

@@ -86,6 +86,7 @@ def run_bench(args: argparse.Namespace) -> dict:
 
     from mogbench.backends.base import Uncertainty
     from mogbench.backends.mujoco.backend import MujocoBackend
+    from mogbench.backends.mujoco.pick import PhaseCost
     from mogbench.errors import ConfigError
     from mogbench.paths import benchmark_scene_path
     from mogbench.scene.format import load_scene
@@ -100,7 +101,7 @@ def run_bench(args: argparse.Namespace) -> dict:
     wall_exec = cpu_exec = wall_reset = robot = 0.0
     picks = in_box = failures = steps = 0
     stages = np.zeros(len(STAGE_TIMERS))
-    phases: dict[str, list[float]] = {}  # name -> [cpu s, steps, robot s]
+    phases: dict[str, PhaseCost] = {}
     n_objects = 0
     for seed in range(args.scenes):
         scene = load_scene(benchmark_scene_path(seed))
@@ -127,11 +128,8 @@ def run_bench(args: argparse.Namespace) -> dict:
             picks += 1
             in_box += out.n_in_box
             failures += out.failure is not None
-        for name, cost in backend.phase_costs().items():
-            acc = phases.setdefault(name, [0.0, 0, 0.0])
-            acc[0] += cost.cpu_s
-            acc[1] += cost.steps
-            acc[2] += cost.robot_s
+        for name, cost in backend.phase_costs().items():  # this scene's Cell, before the next reset replaces it
+            phases.setdefault(name, PhaseCost()).add(cost.cpu_s, cost.steps, cost.robot_s)
     backend.close()
     return {
         # wall-clock figure, and the same per CPU second of this process (one
@@ -151,11 +149,11 @@ def run_bench(args: argparse.Namespace) -> dict:
         # and its own real-time factor (1 ms steps from the close to the release)
         "phases": {
             name: {
-                "cpu_share": round(cpu / cpu_exec, 3),
-                "us_per_step": round(1e6 * cpu / max(n, 1), 1),
-                "real_time_factor_cpu": round(sim / cpu, 1) if cpu > 0 else None,
+                "cpu_share": round(c.cpu_s / cpu_exec, 3),
+                "us_per_step": round(1e6 * c.cpu_s / max(c.steps, 1), 1),
+                "real_time_factor_cpu": round(c.robot_s / c.cpu_s, 1) if c.cpu_s > 0 else None,
             }
-            for name, (cpu, n, sim) in phases.items()
+            for name, c in phases.items()
         },
         "picks": picks,
         "objects_in_box": in_box,

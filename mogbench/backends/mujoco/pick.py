@@ -94,6 +94,11 @@ class PhaseCost:
     robot_s: float = 0.0
     """Simulated time."""
 
+    def add(self, cpu_s: float, steps: int, robot_s: float) -> None:
+        self.cpu_s += cpu_s
+        self.steps += steps
+        self.robot_s += robot_s
+
 
 class Cell:
     """Drives one compiled world through pick cycles."""
@@ -273,10 +278,8 @@ class Cell:
                     if stop_when is not None and stop_when():
                         break
         finally:
-            cost = self.phase_costs.setdefault(phase, PhaseCost())
-            cost.cpu_s += time.process_time() - cpu0
-            cost.steps += step_timer.number - steps0
-            cost.robot_s += d.time - time0
+            self.phase_costs.setdefault(phase, PhaseCost()).add(
+                time.process_time() - cpu0, step_timer.number - steps0, d.time - time0)
 
     def _track_peak_speed(self) -> None:
         if len(self.obj_dof):
