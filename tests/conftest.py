@@ -2,6 +2,7 @@ import ipaddress
 import os
 import socket
 
+import mogbench  # noqa: F401  (first: it pins the floating-point kernels before numpy loads, numerics.py)
 import numpy as np
 import pytest
 

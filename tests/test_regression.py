@@ -68,15 +68,21 @@ def test_a_baseline_of_another_cell_is_refused(tmp_path):
         check_same_cell(load_baseline(p), materials.cell_digest(), p)
 
 
-def test_the_report_says_when_the_engine_differs_from_the_baselines(tmp_path):
-    from mogbench.harness.regression import engine_note, engine_version
+def test_the_report_says_when_the_engine_or_the_kernels_differ_from_the_baselines(tmp_path):
+    from mogbench.harness.regression import provenance, provenance_notes
 
     p = tmp_path / "b.json"
     figs = {"sog": {"success_rate": 1.0, "cleared_pct": 2.0, "robot_pph": 3.0, "picks_per_hour": 2.9}}
-    save_baseline(p, figs, "ci.toml", engine=engine_version())
+    here = provenance()
+    save_baseline(p, figs, "ci.toml", made_with=here)
     assert load_baseline(p)["engine"].startswith("mujoco ")
-    assert engine_note(load_baseline(p), engine_version()) is None
-    note = engine_note(load_baseline(p), "mujoco 9.9.9")
-    assert note is not None and engine_version() in note and "mujoco 9.9.9" in note
-    save_baseline(p, figs, "ci.toml")  # an older baseline, without the field
-    assert "unrecorded" in engine_note(load_baseline(p), engine_version())
+    assert load_baseline(p)["numerics"] == here["numerics"]
+    assert provenance_notes(load_baseline(p), here) == []
+    notes = provenance_notes(load_baseline(p), {**here, "engine": "mujoco 9.9.9"})
+    assert len(notes) == 1 and here["engine"] in notes[0] and "mujoco 9.9.9" in notes[0]
+    other = {**here, "numerics": "x86_64 blas SkylakeX numpy X86_V4"}
+    notes = provenance_notes(load_baseline(p), other)
+    assert len(notes) == 1 and "SkylakeX" in notes[0] and here["numerics"] in notes[0]
+    save_baseline(p, figs, "ci.toml")  # an older baseline, without the fields
+    notes = provenance_notes(load_baseline(p), here)
+    assert len(notes) == 2 and all("unrecorded" in n for n in notes)

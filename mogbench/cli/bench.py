@@ -11,6 +11,8 @@ import argparse
 import importlib
 import json
 
+from mogbench.machine import describe_machine
+
 HELP = "measure speed (planning, sim, harness), d*_f over the object set (diameters) and physics validity (holds)"
 
 KINDS = {
@@ -37,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     mod = importlib.import_module(args._bench_module)
     figures = mod.run_bench(args)
+    figures["machine"] = describe_machine()
     if args.json:
         print(json.dumps(figures, indent=1))
     else:

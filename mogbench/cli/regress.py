@@ -23,8 +23,8 @@ def run(args: argparse.Namespace) -> int:
 
     from mogbench.harness.backends import cell_identity
     from mogbench.harness.experiment import build_experiment, load_toml
-    from mogbench.harness.regression import (check_same_cell, compare, engine_note, engine_version, format_checks,
-                                             load_baseline, method_figures, save_baseline)
+    from mogbench.harness.regression import (check_same_cell, compare, format_checks, load_baseline,
+                                             method_figures, provenance, provenance_notes, save_baseline)
     from mogbench.harness.results import ResultsDir, run_options
     from mogbench.harness.runner import method_dirs, run_experiment
     from mogbench.methods.registry import get_method
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         old = None
         if baseline_path.exists():
             old = load_baseline(baseline_path)["methods"]
-        save_baseline(baseline_path, figures, str(args.config), cell, engine_version())
+        save_baseline(baseline_path, figures, str(args.config), cell, provenance())
         if old:
             print(format_checks(compare({m: old[m] for m in old if m in figures}, figures)))
             new_methods = sorted(set(figures) - set(old))
@@ -63,8 +63,7 @@ def run(args: argparse.Namespace) -> int:
     recorded = load_baseline(baseline_path)
     checks = compare(recorded["methods"], figures)
     print(format_checks(checks))
-    note = engine_note(recorded, engine_version())
-    if note:
+    for note in provenance_notes(recorded, provenance()):
         print(note)
     for m, f in figures.items():
         print(f"{m}: full PPH (robot + planning time, machine-dependent) {f['picks_per_hour']:.1f}")

@@ -115,6 +115,7 @@ def run_episode(spec: EpisodeSpec) -> dict:
     from mogbench.harness.backends import make_backend
     from mogbench.harness.metrics import episode_metrics
     from mogbench.methods.registry import get_method
+    from mogbench.numerics import numerics_signature
     from mogbench.planning import mu_mog  # noqa: F401  (loads the compiled kernels here, not in the first timed plan)
     from mogbench.scene.format import parse_scene
 
@@ -150,5 +151,7 @@ def run_episode(spec: EpisodeSpec) -> dict:
         "scene": dict(spec.scene),
         "metrics": episode_metrics(rec).to_json(),
         "wall_time_s": round(time.perf_counter() - t0, 3),
+        # the floating-point kernels: episodes are bit-identical where this agrees (numerics.py)
+        "numerics": numerics_signature(),
         "record": rec,
     }

@@ -143,8 +143,12 @@ def _run_ray(fn: Callable[[T], R], tasks: list[T], workers: int, address: str | 
         else:
             import mogbench
 
-            # A remote cluster gets the package itself shipped with the job.
-            init["runtime_env"] = {"py_modules": [str(Path(mogbench.__file__).resolve().parent)]}
+            # A remote cluster gets the package itself shipped with the job, and the
+            # pinned floating-point kernels (numerics.py) set before its workers load numpy.
+            from mogbench.numerics import PINNED_KERNELS, pinnable
+
+            init["runtime_env"] = {"py_modules": [str(Path(mogbench.__file__).resolve().parent)],
+                                   **({"env_vars": dict(PINNED_KERNELS)} if pinnable() else {})}
             try:
                 ray.init(address=address, **init)
             except Exception as e:  # Ray raises ConnectionError, RuntimeError, ...

@@ -13,9 +13,13 @@ the box per hour of robot time alone, which is a pure function of the seeds
 and the code. (The full PPH is printed beside it for information.)
 
 Tolerances (per method, on the mean over the CI scenes): the run is
-deterministic on one machine and library set, so any difference is a change
-of behaviour; the tolerances leave room for the floating-point differences
-of another CPU or a MuJoCo patch release, which can flip a marginal grasp:
+deterministic given the code, the library versions and the floating-point
+kernels, which ``mogbench.numerics`` pins to the same set on every x86-64
+machine with AVX2 and FMA; so on such a machine any difference is a change of
+behaviour. The tolerances do not cover another set of kernels (or another
+engine): a 24-attempt episode is chaotic, and another sample moved Rand-Net's
+robot PPH by 11 % (docs/results.md, "Reproducibility"); the baseline records
+both, and the report says when they differ.
 - success_rate: may drop by at most 5 percentage points;
 - cleared_pct: may drop by at most 5 percentage points;
 - robot_pph: may drop by at most 7 % (relative).
@@ -96,15 +100,15 @@ def load_baseline(path: Path) -> dict:
 
 
 def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config: str,
-                  cell: str | None = None, engine: str | None = None) -> None:
+                  cell: str | None = None, made_with: Mapping[str, str] | None = None) -> None:
     """``cell``: the simulated cell's materials digest (``materials.cell_digest``), so that a
-    baseline is never compared with figures from another cell. ``engine``: the physics
-    engine's version (``engine_version()``), so that a comparison can say when it changed."""
+    baseline is never compared with figures from another cell. ``made_with``: what computed
+    the figures besides the code (``provenance()``), so that a comparison can say when it changed."""
     write_json_atomic(Path(path), {
         "schema": BASELINE_SCHEMA,
         "config": config,
         "cell": cell,
-        "engine": engine,
+        **dict(made_with or {}),
         "tolerances": {k: {"kind": kind, "drop": tol} for k, (kind, tol) in TOLERANCES.items()},
         "methods": {m: dict(f) for m, f in sorted(figures.items())},
     })
@@ -125,15 +129,33 @@ def engine_version() -> str:
     return f"mujoco {mujoco.__version__}"
 
 
-def engine_note(baseline: Mapping, engine: str) -> str | None:
-    """A line for the report when the baseline was measured with another engine version:
-    the same cell and code can give other figures under another MuJoCo (pyproject.toml pins
-    the version every committed result was produced with)."""
-    recorded = baseline.get("engine")
-    if recorded == engine:
-        return None
-    return (f"note: the baseline was measured with {recorded or 'an unrecorded engine version'}, this run "
-            f"with {engine}; a change of engine alone can move these figures")
+PROVENANCE_EFFECT = {
+    "engine": ("engine version", "a change of engine alone can move these figures"),
+    "numerics": ("set of floating-point kernels",
+                 "other floating-point kernels alone move these figures (mogbench/numerics.py)"),
+}
+"""What each provenance field is, and what its change does to the figures."""
+
+
+def provenance() -> dict[str, str]:
+    """What this run's figures are computed with besides the code: the physics engine (pyproject.toml
+    pins the version every committed result was produced with) and the floating-point kernels
+    (``numerics.numerics_signature``; an episode is chaotic, so another kernel is another sample)."""
+    from mogbench.numerics import numerics_signature
+
+    return {"engine": engine_version(), "numerics": numerics_signature()}
+
+
+def provenance_notes(baseline: Mapping, current: Mapping[str, str]) -> list[str]:
+    """A line for the report per provenance field in which the baseline differs from this run."""
+    notes = []
+    for key, value in current.items():
+        recorded = baseline.get(key)
+        if recorded != value:
+            what, effect = PROVENANCE_EFFECT[key]
+            notes.append(f"note: the baseline was measured with {recorded or 'an unrecorded ' + what}, "
+                         f"this run with {value}; {effect}")
+    return notes
 
 
 def format_checks(checks: Sequence[Check]) -> str:

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import functools
 import math
-import os
 import sys
 import time
 from collections import Counter
@@ -27,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from mogbench.errors import ConfigError
+from mogbench.machine import describe_machine
 
 SECTIONS = ("rows", "thresholds", "coulomb", "planner")
 TARGET_WHOLE = 0.90
@@ -322,7 +322,7 @@ def run_bench(args: argparse.Namespace) -> dict:
     figures["wall_s"] = round(time.perf_counter() - t0, 1)
     figures["cpu_s_main_process"] = round(time.process_time() - c0, 1)
     figures["trials_run"] = len(results)
-    figures["cpu_count"] = os.cpu_count()
+    figures["machine"] = describe_machine()
     if args.markdown is not None:
         from mogbench.io import write_text_atomic
 

@@ -79,7 +79,6 @@ def _stage_totals(data: mujoco.MjData) -> tuple[np.ndarray, int]:
 
 
 def run_bench(args: argparse.Namespace) -> dict:
-    import os
     import time
 
     import numpy as np
@@ -160,5 +159,4 @@ def run_bench(args: argparse.Namespace) -> dict:
         "failed_picks": failures,
         "objects_per_scene": n_objects,
         "object_set": args.objects,
-        "cpu_count": os.cpu_count(),
     }
