@@ -86,3 +86,31 @@ def test_the_report_says_when_the_engine_or_the_kernels_differ_from_the_baseline
     save_baseline(p, figs, "ci.toml")  # an older baseline, without the fields
     notes = provenance_notes(load_baseline(p), here)
     assert len(notes) == 2 and all("unrecorded" in n for n in notes)
+
+
+def test_record_digest_ignores_the_wall_clock_and_sees_any_other_bit():
+    from mogbench.harness.records import record_digest
+
+    rec = {"attempts": [{"index": 0, "planning_time_s": 0.012, "outcome": {"n_in_box": 2, "motion_s": 9.071}}],
+           "termination": "cleared", "robot_time_s": 9.071}
+    again = {**rec, "attempts": [{**rec["attempts"][0], "planning_time_s": 0.5}]}
+    assert record_digest(rec) == record_digest(again)  # only planning time differs
+    moved = {**rec, "robot_time_s": 9.071 + 1e-12}  # one ulp-scale difference in robot time
+    assert record_digest(rec) != record_digest(moved)
+
+
+def test_the_report_counts_episodes_identical_to_the_baselines(tmp_path):
+    from mogbench.harness.regression import replay_report
+
+    p = tmp_path / "b.json"
+    figs = {"sog": {"success_rate": 1.0, "cleared_pct": 2.0, "robot_pph": 3.0, "picks_per_hour": 2.9}}
+    eps = {"sog": {"seed_000": "sha256:aa", "seed_001": "sha256:bb"}}
+    save_baseline(p, figs, "ci.toml", episodes=eps)
+    base = load_baseline(p)
+    assert replay_report(base, eps, same_provenance=True).endswith("2 of 2")
+    changed = {"sog": {"seed_000": "sha256:aa", "seed_001": "sha256:cc"}}
+    line = replay_report(base, changed, same_provenance=True)
+    assert "1 of 2" in line and "behaviour changed" in line
+    assert "behaviour" not in replay_report(base, changed, same_provenance=False)  # another engine: no verdict
+    save_baseline(p, figs, "ci.toml")
+    assert "no episode digests" in replay_report(load_baseline(p), eps, same_provenance=True)

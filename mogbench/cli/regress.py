@@ -23,8 +23,9 @@ def run(args: argparse.Namespace) -> int:
 
     from mogbench.harness.backends import cell_identity
     from mogbench.harness.experiment import build_experiment, load_toml
-    from mogbench.harness.regression import (check_same_cell, compare, format_checks, load_baseline,
-                                             method_figures, provenance, provenance_notes, save_baseline)
+    from mogbench.harness.regression import (check_same_cell, compare, episode_digests, format_checks,
+                                             load_baseline, method_figures, provenance, provenance_notes,
+                                             replay_report, save_baseline)
     from mogbench.harness.results import ResultsDir, run_options
     from mogbench.harness.runner import method_dirs, run_experiment
     from mogbench.methods.registry import get_method
@@ -38,11 +39,12 @@ def run(args: argparse.Namespace) -> int:
         check_same_cell(load_baseline(baseline_path), cell, baseline_path)
     try:
         run_experiment(exp, out)  # the progress display on a terminal; attempt lines in <out>/run.log
-        figures = {}
+        figures, digests = {}, {}
         for method, d in method_dirs(exp, out).items():
             specs = exp.episode_specs(method)
             results = ResultsDir(d, get_method(method), run_options(specs[0]))
-            figures[method] = method_figures([results.load_episode(s) for s in specs])
+            docs = [results.load_episode(s) for s in specs]
+            figures[method], digests[method] = method_figures(docs), episode_digests(docs)
     finally:
         if tmp is not None:
             tmp.cleanup()
@@ -50,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         old = None
         if baseline_path.exists():
             old = load_baseline(baseline_path)["methods"]
-        save_baseline(baseline_path, figures, str(args.config), cell, provenance())
+        save_baseline(baseline_path, figures, str(args.config), cell, provenance(), digests)
         if old:
             print(format_checks(compare({m: old[m] for m in old if m in figures}, figures)))
             new_methods = sorted(set(figures) - set(old))
@@ -63,8 +65,10 @@ def run(args: argparse.Namespace) -> int:
     recorded = load_baseline(baseline_path)
     checks = compare(recorded["methods"], figures)
     print(format_checks(checks))
-    for note in provenance_notes(recorded, provenance()):
+    notes = provenance_notes(recorded, provenance())
+    for note in notes:
         print(note)
+    print(replay_report(recorded, digests, same_provenance=not notes))
     for m, f in figures.items():
         print(f"{m}: full PPH (robot + planning time, machine-dependent) {f['picks_per_hour']:.1f}")
     bad = [c for c in checks if not c.ok]

@@ -116,3 +116,13 @@ def strip_measured(obj: object) -> object:
     if isinstance(obj, list):
         return [strip_measured(v) for v in obj]
     return obj
+
+
+def record_digest(record: object) -> str:
+    """A digest of an episode's record without its wall-clock fields: two runs
+    of an episode agree bit for bit iff their digests do (floats as repr)."""
+    import hashlib
+    import json
+
+    text = json.dumps(strip_measured(record), sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return "sha256:" + hashlib.sha256(text.encode()).hexdigest()[:16]

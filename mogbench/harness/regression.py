@@ -100,10 +100,12 @@ def load_baseline(path: Path) -> dict:
 
 
 def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config: str,
-                  cell: str | None = None, made_with: Mapping[str, str] | None = None) -> None:
+                  cell: str | None = None, made_with: Mapping[str, str] | None = None,
+                  episodes: Mapping[str, Mapping[str, str]] | None = None) -> None:
     """``cell``: the simulated cell's materials digest (``materials.cell_digest``), so that a
     baseline is never compared with figures from another cell. ``made_with``: what computed
-    the figures besides the code (``provenance()``), so that a comparison can say when it changed."""
+    the figures besides the code (``provenance()``), so that a comparison can say when it changed.
+    ``episodes``: per method, each episode's record digest (``episode_digests``)."""
     write_json_atomic(Path(path), {
         "schema": BASELINE_SCHEMA,
         "config": config,
@@ -111,7 +113,31 @@ def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config
         **dict(made_with or {}),
         "tolerances": {k: {"kind": kind, "drop": tol} for k, (kind, tol) in TOLERANCES.items()},
         "methods": {m: dict(f) for m, f in sorted(figures.items())},
+        **({"episodes": {m: dict(sorted(e.items())) for m, e in sorted(episodes.items())}} if episodes else {}),
     })
+
+
+def episode_digests(episode_docs: Sequence[Mapping]) -> dict[str, str]:
+    """Scene name -> digest of the episode's record (``records.record_digest``)."""
+    from mogbench.harness.records import record_digest
+
+    return {doc["spec"]["scene_name"]: record_digest(doc["record"]) for doc in episode_docs}
+
+
+def replay_report(baseline: Mapping, current: Mapping[str, Mapping[str, str]], same_provenance: bool) -> str:
+    """How many episodes came out bit for bit as the baseline's, and what that says: with the
+    same engine and kernels, every difference is a change of the code's behaviour (or a source
+    of machine dependence that the pin in numerics.py misses)."""
+    recorded = baseline.get("episodes")
+    if not isinstance(recorded, Mapping):
+        return "episodes: the baseline records no episode digests (refresh it with --update)"
+    pairs = [(m, s) for m, eps in current.items() for s in eps if isinstance(recorded.get(m), Mapping)]
+    same = sum(recorded[m].get(s) == current[m][s] for m, s in pairs)
+    line = f"episodes identical to the baseline's, bit for bit: {same} of {len(pairs)}"
+    if same < len(pairs) and same_provenance:
+        line += ("; the engine and kernels are the baseline's, so the code's behaviour changed, or this machine's "
+                 "arithmetic differs in a way mogbench/numerics.py does not pin")
+    return line
 
 
 def check_same_cell(baseline: Mapping, cell: str | None, path: Path) -> None:
