@@ -71,6 +71,7 @@ def kernels_in_use() -> dict[str, object]:
     """What this process actually runs: the BLAS libraries' kernel families and
     numpy's highest dispatch level, read from the loaded libraries."""
     import numpy as np
+    import scipy.linalg  # noqa: F401  (its own OpenBLAS: loaded here, so that the list never depends on what ran before)
     from threadpoolctl import threadpool_info
 
     try:
@@ -78,7 +79,8 @@ def kernels_in_use() -> dict[str, object]:
     except ImportError:  # pragma: no cover - numpy 1.26
         from numpy.core._multiarray_umath import __cpu_features__ as features  # type: ignore[no-redef]
     levels = [lvl for lvl in ("X86_V4", "X86_V3", "X86_V2") if features.get(lvl)]
-    blas = sorted({str(i.get("architecture")) for i in threadpool_info() if i.get("user_api") == "blas"})
+    blas = sorted({f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
+                   for i in threadpool_info() if i.get("user_api") == "blas"})
     return {
         "machine": platform.machine(),
         "blas": blas,
@@ -90,7 +92,9 @@ def kernels_in_use() -> dict[str, object]:
 
 
 def numerics_signature() -> str:
-    """One line naming the kernels: results agree bit for bit where it agrees."""
+    """One line naming the kernels and their libraries' versions: results are expected to agree
+    bit for bit where it agrees (and the CI regression checks that they do)."""
     k = kernels_in_use()
-    return f"{k['machine']} blas {'+'.join(k['blas']) or 'none'} numpy {k['numpy_simd']}"  # type: ignore[arg-type]
+    blas = ", ".join(k["blas"]) or "no blas"  # type: ignore[arg-type]
+    return f"{k['machine']}: {blas}; numpy {k['numpy']} {k['numpy_simd']}"
 

@@ -33,7 +33,8 @@ def test_only_x86_64_with_avx2_and_fma_is_pinnable(tmp_path):
 
 
 def _blas_in_fresh_process(extra_env: dict[str, str]) -> list[str]:
-    code = "import mogbench, json; from mogbench.numerics import kernels_in_use; print(json.dumps(kernels_in_use()['blas']))"
+    code = ("import mogbench, json; from mogbench.numerics import kernels_in_use; "
+            "print(json.dumps([b.split()[-1] for b in kernels_in_use()['blas']]))")
     env = {k: v for k, v in os.environ.items() if k not in PINNED_KERNELS and k != NATIVE_ENV}
     out = subprocess.run([sys.executable, "-c", code], env={**env, **extra_env}, capture_output=True, text=True,
                          check=True)
@@ -45,8 +46,9 @@ def _blas_in_fresh_process(extra_env: dict[str, str]) -> list[str]:
 @pytest.mark.skipif(not pinnable(), reason="the pinned kernels need x86-64 with AVX2 and FMA")
 def test_importing_mogbench_pins_openblas_even_against_the_environment():
     # Sandybridge (AVX) kernels run on any AVX2 machine and give other sums: the pin must win over them
-    assert _blas_in_fresh_process({"OPENBLAS_CORETYPE": "Sandybridge"}) == ["Haswell"]
-    assert _blas_in_fresh_process({"OPENBLAS_CORETYPE": "Sandybridge", NATIVE_ENV: "1"}) == ["Sandybridge"]
+    # (numpy's and scipy's OpenBLAS both)
+    assert set(_blas_in_fresh_process({"OPENBLAS_CORETYPE": "Sandybridge"})) == {"Haswell"}
+    assert set(_blas_in_fresh_process({"OPENBLAS_CORETYPE": "Sandybridge", NATIVE_ENV: "1"})) == {"Sandybridge"}
 
 
 def test_this_process_reports_the_kernels_it_runs():
@@ -54,5 +56,8 @@ def test_this_process_reports_the_kernels_it_runs():
     assert k["numpy_loaded_before_pin"] is False  # conftest imports mogbench before numpy
     assert k["pinned"] is pinnable()
     if pinnable():
-        assert k["blas"] == ["Haswell"] and k["numpy_simd"] in ("X86_V3",)
-        assert numerics_signature() == "x86_64 blas Haswell numpy X86_V3"
+        assert [b.split()[-1] for b in k["blas"]] == ["Haswell"] * len(k["blas"]) and k["numpy_simd"] == "X86_V3"
+        import numpy as np
+
+        sig = numerics_signature()
+        assert sig.startswith("x86_64: openblas ") and sig.endswith(f"Haswell; numpy {np.__version__} X86_V3")
