@@ -46,6 +46,12 @@ def test_method_runs_an_episode_with_sane_results(method, scene_file, tmp_path):
     first = doc["record"]["attempts"][0]
     assert first["plan"]["tried"], "every candidate of the tried groups is recorded"
     assert first["outcome"]["execution_time_s"] > 0
+    # the summary carries the episode's digest and kernels, so that another run can be checked against it
+    from mogbench.harness.records import record_digest
+    from mogbench.numerics import numerics_signature
+
+    assert summary["episodes"][0]["record_digest"] == record_digest(doc["record"])
+    assert summary["numerics"] == [doc["numerics"]] == [numerics_signature()]
 
 
 @pytest.mark.slow

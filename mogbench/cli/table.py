@@ -43,6 +43,11 @@ def run(args: argparse.Namespace) -> int:
         return _protocol_tables(args.format, paths, summaries, names, args.no_paper)
     if args.format == "markdown":
         print(table_markdown(summaries, with_paper=not args.no_paper, run_names=names))
+        from mogbench.harness.table import same_episodes
+
+        repeats = same_episodes(summaries, [str(p) for p in paths])
+        if repeats:
+            print("\nRuns of the same method (episode record digests):\n" + "\n".join(repeats))
         if args.paired:
             from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_block

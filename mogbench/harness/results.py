@@ -138,13 +138,15 @@ class ResultsDir:
 
     def write_summary(self, docs: Iterable[dict]) -> dict:
         from mogbench import __version__
+        from mogbench.harness.records import record_digest
         from mogbench.harness.table import paper_metrics, table_markdown
 
         docs = sorted(docs, key=lambda d: (d["spec"]["seed"], d["spec"]["scene_name"]))
         episodes = [
             {"scene": d["spec"]["scene_name"], "seed": d["spec"]["seed"],
              "file": f"episodes/{d['spec']['scene_name']}.json",
-             "termination": d["record"]["termination"], "n_objects": d["record"]["n_objects"], **d["metrics"]}
+             "termination": d["record"]["termination"], "n_objects": d["record"]["n_objects"], **d["metrics"],
+             "record_digest": record_digest(d["record"])}
             for d in docs
         ]
         estimates = summarize([EpisodeMetrics(**{m: d["metrics"][m] for m in METRICS}) for d in docs])
@@ -156,6 +158,8 @@ class ResultsDir:
             "object_set": self.options["object_set"],
             "options": self.options,
             "n_episodes": len(episodes),
+            # the floating-point kernels the episodes ran on (numerics.py); older episode files: unrecorded
+            "numerics": sorted({str(d.get("numerics", "unrecorded")) for d in docs}),
             "episodes": episodes,
             "metrics": {m: estimates[m].to_json() for m in METRICS},
             "paper": None if self.method.paper_row is None else paper_metrics(self.method.paper_row),
@@ -179,13 +183,15 @@ class ResultsDir:
         from mogbench import __version__
         from mogbench.harness.protocol_results import protocol_csv_rows, protocol_summary, protocol_table, round_rows
         from mogbench.harness.protocols import Task
+        from mogbench.harness.records import record_digest
 
         docs = list(docs)
         part = protocol_summary(docs, protocol)
         episodes = [
             {"scene": d["spec"]["scene_name"], "seed": d["spec"]["seed"], "task": d["spec"].get("task"),
              "file": f"episodes/{Task.from_json(d['spec'].get('task')).file_stem(d['spec']['scene_name'])}.json",
-             "termination": d["record"]["termination"], "n_objects": d["record"]["n_objects"], **d["metrics"]}
+             "termination": d["record"]["termination"], "n_objects": d["record"]["n_objects"], **d["metrics"],
+             "record_digest": record_digest(d["record"])}
             for d in docs
         ]
         summary = {

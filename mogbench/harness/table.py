@@ -74,3 +74,27 @@ def paired_json(summaries: Sequence[Mapping], reference: str = REFERENCE) -> dic
         order, sep = ordering(ss, m)
         out["ordering"][m] = {"order": order, "separated": [[p.a, p.b] for p in sep]}
     return out
+
+
+def same_episodes(summaries: Sequence[Mapping], run_names: Sequence[str]) -> list[str]:
+    """For every method given in more than one run: how many of the first run's episodes each later run
+    repeats bit for bit (their record digests agree on the common scenes). Runs of one method on other
+    machines or kernels (numerics.py) differ here, and only their statistics can be compared."""
+    first: dict[str, tuple[str, Mapping]] = {}
+    lines = []
+    for s, run in zip(summaries, run_names, strict=True):
+        m = s["method"]
+        if m not in first:
+            first[m] = (run, s)
+            continue
+        run0, s0 = first[m]
+        d0 = {e["scene"]: e.get("record_digest") for e in s0["episodes"]}
+        d1 = {e["scene"]: e.get("record_digest") for e in s["episodes"]}
+        common = [sc for sc in d0 if sc in d1]
+        if any(d0[sc] is None or d1[sc] is None for sc in common):
+            lines.append(f"- {m}: {run0} and {run}: cannot tell, a summary without episode digests (written before "
+                         "2026-12-18)")
+            continue
+        same = sum(d0[sc] == d1[sc] for sc in common)
+        lines.append(f"- {m}: {same} of {len(common)} common episodes of {run} are {run0}'s, bit for bit")
+    return lines
