@@ -5,7 +5,7 @@ or an IK solution a few ulps off, sends the rest of it elsewhere. The same
 code, seeds and libraries gave the CI experiment's robot PPH 522 on the machine
 that made the committed results (its CPU was not recorded) and 463 on an AMD
 EPYC with AVX2 for Rand-Net, and 436 against 465 for Frictionless MOG
-(docs/results.md, "Reproducibility"). Two libraries pick their kernels by the
+(docs/results.md, "Reproducibility across machines"). Two libraries pick their kernels by the
 CPU they find:
 
 - **OpenBLAS** (numpy's and scipy's linear algebra: the IK's solves, the MLPs'
@@ -19,8 +19,9 @@ CPU they find:
 So before numpy loads, ``pin_kernels`` asks both for the kernels every x86-64
 machine with AVX2 and FMA has (OpenBLAS ``Haswell``, numpy up to ``X86_V3``).
 MuJoCo's wheel, numba's kernels (no fast-math: ``jit.py``) and glibc's libm
-are not known to choose their code by CPU between such machines. The pin is applied when ``mogbench`` is imported, so
-it holds for the CLI, the test suite and every worker process; it cannot act
+are not known to choose their code by CPU between such machines. The pin is
+applied when ``mogbench`` is imported, so it holds for the CLI, the test suite
+and every worker process; it cannot act
 if numpy was loaded first, which ``kernels_in_use`` then shows. On other
 machines (no AVX2, or not x86-64) nothing is pinned and results are
 reproducible on that machine only. ``MOGBENCH_NATIVE_KERNELS=1`` leaves the
@@ -38,7 +39,7 @@ from mogbench.machine import CPUINFO, cpuinfo_field
 
 PINNED_KERNELS = {
     "OPENBLAS_CORETYPE": "Haswell",
-    # numpy 2.x names its AVX-512 dispatch targets so; older names are ignored by it
+    # numpy 2.4's names for its AVX-512 dispatch targets (pyproject asks for numpy >= 2.4)
     "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",
 }
 """What every pinned process sets: OpenBLAS's and numpy's kernels for AVX2 + FMA."""
@@ -74,10 +75,7 @@ def kernels_in_use() -> dict[str, object]:
     import scipy.linalg  # noqa: F401  (its own OpenBLAS: loaded here, so that the list never depends on what ran before)
     from threadpoolctl import threadpool_info
 
-    try:
-        from numpy._core._multiarray_umath import __cpu_features__ as features  # numpy >= 2
-    except ImportError:  # pragma: no cover - numpy 1.26
-        from numpy.core._multiarray_umath import __cpu_features__ as features  # type: ignore[no-redef]
+    from numpy._core._multiarray_umath import __cpu_features__ as features  # what is enabled, after the pin
     levels = [lvl for lvl in ("X86_V4", "X86_V3", "X86_V2") if features.get(lvl)]
     blas = sorted({f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
                    for i in threadpool_info() if i.get("user_api") == "blas"})
