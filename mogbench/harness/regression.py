@@ -9,8 +9,8 @@ build; improvements are reported so the baseline can be refreshed on purpose
 Which PPH: Table II's PPH divides by robot time *plus measured planning
 time*, and planning time is wall-clock time of whatever machine runs CI, so
 it is not reproducible. The regression compares ``robot_pph``: objects in
-the box per hour of robot time alone, which is a pure function of the seeds
-and the code. (The full PPH is printed beside it for information.)
+the box per hour of robot time alone, which is a pure function of the seeds,
+the code and the floating-point kernels. (The full PPH is printed beside it for information.)
 
 Tolerances (per method, on the mean over the CI scenes): the run is
 deterministic given the code, the library versions and the floating-point
@@ -18,7 +18,7 @@ kernels, which ``mogbench.numerics`` pins to the same set on every x86-64
 machine with AVX2 and FMA; so on such a machine any difference is a change of
 behaviour. The tolerances do not cover another set of kernels (or another
 engine): a 24-attempt episode is chaotic, and another sample moved Rand-Net's
-robot PPH by 11 % (docs/results.md, "Reproducibility"); the baseline records
+robot PPH by 11 % (docs/results.md, "Reproducibility across machines"); the baseline records
 both, and the report says when they differ.
 - success_rate: may drop by at most 5 percentage points;
 - cleared_pct: may drop by at most 5 percentage points;
