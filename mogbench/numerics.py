@@ -44,6 +44,10 @@ PINNED_KERNELS = {
 }
 """What every pinned process sets: OpenBLAS's and numpy's kernels for AVX2 + FMA."""
 NATIVE_ENV = "MOGBENCH_NATIVE_KERNELS"
+OTHER_OPENBLAS_KERNELS = ("Sandybridge", "Nehalem")
+"""OpenBLAS kernel families (AVX, SSE4.2) that every machine able to run the pinned ones also runs: each
+sums in another order, so each gives another floating-point sample of a chaotic experiment
+(``regress --update`` records them, and the regression's limits sit below all of them)."""
 _loaded_before_pin = "numpy" in sys.modules
 """numpy was imported before mogbench: its OpenBLAS chose its kernels before the pin."""
 
@@ -68,8 +72,14 @@ def pin_kernels(environ: MutableMapping[str, str] = os.environ, can_pin: bool | 
     return True
 
 
+def other_kernels_env(openblas_kernel: str, environ: MutableMapping[str, str] = os.environ) -> dict[str, str]:
+    """An environment for a child process that runs OpenBLAS's ``openblas_kernel`` instead of the pin."""
+    env = {k: v for k, v in environ.items() if k not in PINNED_KERNELS}
+    return {**env, NATIVE_ENV: "1", "OPENBLAS_CORETYPE": openblas_kernel}
+
+
 def kernels_in_use() -> dict[str, object]:
-    """What this process actually runs: the BLAS libraries' kernel families and
+    """What this process actually runs: numpy's and scipy's BLAS libraries' kernel families and
     numpy's highest dispatch level, read from the loaded libraries."""
     import numpy as np
     import scipy.linalg  # noqa: F401  (its own OpenBLAS: loaded here, so that the list never depends on what ran before)
@@ -77,8 +87,11 @@ def kernels_in_use() -> dict[str, object]:
 
     from numpy._core._multiarray_umath import __cpu_features__ as features  # what is enabled, after the pin
     levels = [lvl for lvl in ("X86_V4", "X86_V3", "X86_V2") if features.get(lvl)]
-    blas = sorted({f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
-                   for i in threadpool_info() if i.get("user_api") == "blas"})
+    loaded = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+    # numpy's and scipy's own builds only: other wheels bundle theirs (opencv's OpenBLAS 0.3.15), loaded or
+    # not depending on what ran before in the process, and none of them computes an episode
+    ours = [i for i in loaded if any(f"{lib}.libs" in str(i.get("filepath", "")) for lib in ("numpy", "scipy"))]
+    blas = sorted({f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}" for i in ours or loaded})
     return {
         "machine": platform.machine(),
         "blas": blas,

@@ -61,3 +61,12 @@ def test_this_process_reports_the_kernels_it_runs():
 
         sig = numerics_signature()
         assert sig.startswith("x86_64: openblas ") and sig.endswith(f"Haswell; numpy {np.__version__} X86_V3")
+
+
+def test_the_signature_does_not_depend_on_other_wheels_blas_being_loaded():
+    # opencv-python-headless bundles its own OpenBLAS; loading it (perception does) must not change the
+    # signature, or a process that ran perception first would record other kernels than its workers
+    before = numerics_signature()
+    import cv2  # noqa: F401
+
+    assert numerics_signature() == before

@@ -114,3 +114,27 @@ def test_the_report_counts_episodes_identical_to_the_baselines(tmp_path):
     assert "behaviour" not in replay_report(base, changed, same_provenance=False)  # another engine: no verdict
     save_baseline(p, figs, "ci.toml")
     assert "no episode digests" in replay_report(load_baseline(p), eps, same_provenance=True)
+
+
+def test_samples_under_other_kernels_lower_the_limits_to_below_all_of_them(tmp_path):
+    from mogbench.harness.regression import compare
+
+    base = {"sog": {"success_rate": 90.0, "cleared_pct": 20.0, "robot_pph": 400.0, "picks_per_hour": 390.0}}
+    sample = {"sog": {"success_rate": 80.0, "cleared_pct": 22.0, "robot_pph": 300.0, "picks_per_hour": 290.0}}
+    current = {"sog": {"success_rate": 76.0, "cleared_pct": 16.0, "robot_pph": 280.0, "picks_per_hour": 270.0}}
+    plain = {c.metric: c for c in compare(base, current)}
+    assert not plain["success_rate"].ok and not plain["robot_pph"].ok  # against the baseline alone: regressed
+    checks = {c.metric: c for c in compare(base, current, {"other kernels": sample})}
+    assert checks["success_rate"].limit == 75.0 and checks["success_rate"].ok  # 5 points below the sample's 80
+    assert checks["robot_pph"].limit == 300.0 * 0.93 and checks["robot_pph"].ok
+    assert checks["cleared_pct"].limit == 15.0 and checks["cleared_pct"].ok  # the baseline's 20 is the lower
+    assert checks["success_rate"].baseline == 90.0  # the report still shows the baseline's own figure
+    worse = {"sog": {**current["sog"], "robot_pph": 270.0}}
+    assert not {c.metric: c for c in compare(base, worse, {"other kernels": sample})}["robot_pph"].ok
+
+    p = tmp_path / "b.json"
+    save_baseline(p, base, "ci.toml", samples={"other kernels": sample})
+    assert load_baseline(p)["samples"] == {"other kernels": sample}
+    save_baseline(p, base, "ci.toml", samples={"other kernels": {"sog": {"success_rate": 1.0}}})
+    with pytest.raises(ResultsError, match="samples.other kernels: method 'sog' lacks"):
+        load_baseline(p)

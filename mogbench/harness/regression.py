@@ -19,7 +19,10 @@ machine with AVX2 and FMA; so on such a machine any difference is a change of
 behaviour. The tolerances do not cover another set of kernels (or another
 engine): a 24-attempt episode is chaotic, and another sample moved Rand-Net's
 robot PPH by 11 % (docs/results.md, "Reproducibility across machines"); the baseline records
-both, and the report says when they differ.
+both, and the report says when they differ. So the baseline also keeps the experiment's figures
+under other OpenBLAS kernels (``samples``, measured by ``--update``) and each episode's record
+digest: a limit is the tolerance below the lowest sample, and the report says how many episodes
+replayed bit for bit.
 - success_rate: may drop by at most 5 percentage points;
 - cleared_pct: may drop by at most 5 percentage points;
 - robot_pph: may drop by at most 7 % (relative).
@@ -72,14 +75,20 @@ class Check:
         return abs(self.current - self.baseline) > 1e-9
 
 
-def compare(baseline: Mapping[str, Mapping[str, float]], current: Mapping[str, Mapping[str, float]]) -> list[Check]:
+def compare(baseline: Mapping[str, Mapping[str, float]], current: Mapping[str, Mapping[str, float]],
+            samples: Mapping[str, Mapping[str, Mapping[str, float]]] | None = None) -> list[Check]:
+    """One check per method and figure. ``samples``: the same experiment's figures under other
+    floating-point kernels (label -> method -> figures, ``kernel_samples``); the limit is the
+    tolerance below the lowest of the baseline and its samples, so that a figure fails only where
+    it falls below what a change of arithmetic alone has given."""
     checks = []
     for method, base in baseline.items():
         if method not in current:
             raise ResultsError(f"baseline has method {method!r}, which the regression run did not produce")
         for metric, (kind, tol) in TOLERANCES.items():
             b, c = float(base[metric]), float(current[method][metric])
-            limit = b - tol if kind == "abs" else b * (1 - tol)
+            floor = min([b, *(float(s[method][metric]) for s in (samples or {}).values() if method in s)])
+            limit = floor - tol if kind == "abs" else floor * (1 - tol)
             checks.append(Check(method, metric, b, c, limit))
     return checks
 
@@ -92,20 +101,26 @@ def load_baseline(path: Path) -> dict:
     data = load_object(path, "results", fmt="json")
     if data.get("schema") != BASELINE_SCHEMA or not isinstance(data.get("methods"), dict):
         raise ResultsError(f"{path}: not a {BASELINE_SCHEMA} baseline")
-    for method, figs in data["methods"].items():
-        missing = [k for k in TOLERANCES if k not in figs]
-        if missing:
-            raise ResultsError(f"{path}: method {method!r} lacks {', '.join(missing)}")
+    samples = data.get("samples", {})
+    if not isinstance(samples, dict) or not all(isinstance(v, dict) for v in samples.values()):
+        raise ResultsError(f"{path}: samples must map a label to figures per method")
+    for where, methods in [("methods", data["methods"]), *((f"samples.{k}", v) for k, v in samples.items())]:
+        for method, figs in methods.items():
+            missing = [k for k in TOLERANCES if not isinstance(figs, dict) or k not in figs]
+            if missing:
+                raise ResultsError(f"{path}: {where}: method {method!r} lacks {', '.join(missing)}")
     return data
 
 
 def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config: str,
                   cell: str | None = None, made_with: Mapping[str, str] | None = None,
-                  episodes: Mapping[str, Mapping[str, str]] | None = None) -> None:
+                  episodes: Mapping[str, Mapping[str, str]] | None = None,
+                  samples: Mapping[str, Mapping[str, Mapping[str, float]]] | None = None) -> None:
     """``cell``: the simulated cell's materials digest (``materials.cell_digest``), so that a
     baseline is never compared with figures from another cell. ``made_with``: what computed
     the figures besides the code (``provenance()``), so that a comparison can say when it changed.
-    ``episodes``: per method, each episode's record digest (``episode_digests``)."""
+    ``episodes``: per method, each episode's record digest (``episode_digests``). ``samples``: the
+    figures under other floating-point kernels, which lower the limits (``compare``)."""
     write_json_atomic(Path(path), {
         "schema": BASELINE_SCHEMA,
         "config": config,
@@ -114,6 +129,7 @@ def save_baseline(path: Path, figures: Mapping[str, Mapping[str, float]], config
         "tolerances": {k: {"kind": kind, "drop": tol} for k, (kind, tol) in TOLERANCES.items()},
         "methods": {m: dict(f) for m, f in sorted(figures.items())},
         **({"episodes": {m: dict(sorted(e.items())) for m, e in sorted(episodes.items())}} if episodes else {}),
+        **({"samples": {k: {m: dict(f) for m, f in sorted(v.items())} for k, v in samples.items()}} if samples else {}),
     })
 
 
