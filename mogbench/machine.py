@@ -2,7 +2,7 @@
 
 Speed figures (``bench``) mean little without it: the same commit ran
 ``bench sim`` at 25-27x real time per CPU second on one 2-core machine and at
-13-14x on another (docs/mujoco.md, "Speed"), so every bench prints this
+11.5-15.2x on another (docs/mujoco.md, "Speed"), so every bench prints this
 beside its figures."""
 
 from __future__ import annotations

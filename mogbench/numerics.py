@@ -5,8 +5,8 @@ or an IK solution a few ulps off, sends the rest of it elsewhere. The same
 code, seeds and libraries gave the CI experiment's robot PPH 522 on the machine
 that made the committed results (its CPU was not recorded) and 463 on an AMD
 EPYC with AVX2 for Rand-Net, and 436 against 465 for Frictionless MOG
-(docs/results.md, "Reproducibility across machines"). Two libraries pick their kernels by the
-CPU they find:
+(docs/results.md, "Reproducibility across machines"). Two libraries pick
+their kernels by the CPU they find:
 
 - **OpenBLAS** (numpy's and scipy's linear algebra: the IK's solves, the MLPs'
   matrix products) runs a kernel per CPU family, and kernels of different
@@ -21,8 +21,8 @@ machine with AVX2 and FMA has (OpenBLAS ``Haswell``, numpy up to ``X86_V3``).
 MuJoCo's wheel, numba's kernels (no fast-math: ``jit.py``) and glibc's libm
 are not known to choose their code by CPU between such machines. The pin is
 applied when ``mogbench`` is imported, so it holds for the CLI, the test suite
-and every worker process; it cannot act
-if numpy was loaded first, which ``kernels_in_use`` then shows. On other
+and every worker process; it cannot act if numpy was loaded first, which
+``kernels_in_use`` then shows. On other
 machines (no AVX2, or not x86-64) nothing is pinned and results are
 reproducible on that machine only. ``MOGBENCH_NATIVE_KERNELS=1`` leaves the
 libraries' own choice (for speed measurements)."""

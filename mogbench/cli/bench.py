@@ -39,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     mod = importlib.import_module(args._bench_module)
     figures = mod.run_bench(args)
-    figures["machine"] = describe_machine()
+    figures.setdefault("machine", describe_machine())  # bench holds already has it, for its --markdown
     if args.json:
         print(json.dumps(figures, indent=1))
     else:

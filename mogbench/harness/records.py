@@ -10,6 +10,7 @@ time spent so far, the clock of the paper's picks per hour).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 # Ways an episode ends (see harness.declutter for the caps).
@@ -126,3 +127,12 @@ def record_digest(record: object) -> str:
 
     text = json.dumps(strip_measured(record), sort_keys=True, separators=(",", ":"), allow_nan=True)
     return "sha256:" + hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def same_records(a: Mapping[str, str | None], b: Mapping[str, str | None]) -> tuple[int, int] | None:
+    """Of the scenes two runs share (scene -> record digest), how many replayed bit for bit, and how
+    many they share; None if either lacks a digest for one of them (written before digests were kept)."""
+    common = [s for s in a if s in b]
+    if any(a[s] is None or b[s] is None for s in common):
+        return None
+    return sum(a[s] == b[s] for s in common), len(common)

@@ -16,7 +16,7 @@ Tolerances (per method, on the mean over the CI scenes): the run is
 deterministic given the code, the library versions and the floating-point
 kernels, which ``mogbench.numerics`` pins to the same set on every x86-64
 machine with AVX2 and FMA; so on such a machine any difference is a change of
-behaviour. The tolerances do not cover another set of kernels (or another
+behaviour. The tolerances alone do not cover another set of kernels (or another
 engine): a 24-attempt episode is chaotic, and another sample moved Rand-Net's
 robot PPH by 11 % (docs/results.md, "Reproducibility across machines"); the baseline records
 both, and the report says when they differ. So the baseline also keeps the experiment's figures
@@ -78,7 +78,7 @@ class Check:
 def compare(baseline: Mapping[str, Mapping[str, float]], current: Mapping[str, Mapping[str, float]],
             samples: Mapping[str, Mapping[str, Mapping[str, float]]] | None = None) -> list[Check]:
     """One check per method and figure. ``samples``: the same experiment's figures under other
-    floating-point kernels (label -> method -> figures, ``kernel_samples``); the limit is the
+    floating-point kernels (label -> method -> figures, measured by ``regress --update``); the limit is the
     tolerance below the lowest of the baseline and its samples, so that a figure fails only where
     it falls below what a change of arithmetic alone has given."""
     checks = []
@@ -147,10 +147,15 @@ def replay_report(baseline: Mapping, current: Mapping[str, Mapping[str, str]], s
     recorded = baseline.get("episodes")
     if not isinstance(recorded, Mapping):
         return "episodes: the baseline records no episode digests (refresh it with --update)"
-    pairs = [(m, s) for m, eps in current.items() for s in eps if isinstance(recorded.get(m), Mapping)]
-    same = sum(recorded[m].get(s) == current[m][s] for m, s in pairs)
-    line = f"episodes identical to the baseline's, bit for bit: {same} of {len(pairs)}"
-    if same < len(pairs) and same_provenance:
+    from mogbench.harness.records import same_records
+
+    # a scene the baseline lacks counts as an episode that differs; both sides have a digest for every
+    # scene, so same_records never answers None here
+    counts = [same_records({s: recorded[m].get(s, "absent") for s in eps}, eps)
+              for m, eps in current.items() if isinstance(recorded.get(m), Mapping)]
+    same, total = sum(c[0] for c in counts), sum(c[1] for c in counts)
+    line = f"episodes identical to the baseline's, bit for bit: {same} of {total}"
+    if same < total and same_provenance:
         line += ("; the engine and kernels are the baseline's, so the code's behaviour changed, or this machine's "
                  "arithmetic differs in a way mogbench/numerics.py does not pin")
     return line

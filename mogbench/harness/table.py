@@ -8,6 +8,7 @@ from dataclasses import asdict
 
 from mogbench.harness.metrics import LABELS, METRICS
 from mogbench.harness.paired import REFERENCE
+from mogbench.harness.records import same_records
 from mogbench.methods.base import PaperRow
 
 DECIMALS = {"success_rate": 1, "picks_per_hour": 1, "grasped_per_attempt": 2, "planning_time_s": 2,
@@ -88,13 +89,11 @@ def same_episodes(summaries: Sequence[Mapping], run_names: Sequence[str]) -> lis
             first[m] = (run, s)
             continue
         run0, s0 = first[m]
-        d0 = {e["scene"]: e.get("record_digest") for e in s0["episodes"]}
-        d1 = {e["scene"]: e.get("record_digest") for e in s["episodes"]}
-        common = [sc for sc in d0 if sc in d1]
-        if any(d0[sc] is None or d1[sc] is None for sc in common):
+        counts = same_records({e["scene"]: e.get("record_digest") for e in s0["episodes"]},
+                              {e["scene"]: e.get("record_digest") for e in s["episodes"]})
+        if counts is None:
             lines.append(f"- {m}: {run0} and {run}: cannot tell, a summary without episode digests (written before "
                          "2026-12-18)")
             continue
-        same = sum(d0[sc] == d1[sc] for sc in common)
-        lines.append(f"- {m}: {same} of {len(common)} common episodes of {run} are {run0}'s, bit for bit")
+        lines.append(f"- {m}: {counts[0]} of {counts[1]} common episodes of {run} are {run0}'s, bit for bit")
     return lines
