@@ -169,6 +169,10 @@ def test_tiny_bench_run_structure_and_squares_hold(tmp_path):
     assert set(f["rows_contact_depth_mm"]) >= {"object-object", "pad-object"}
     assert all(0 < d["p50"] <= d["max"] < 10 for d in f["rows_contact_depth_mm"].values())
     assert "| face-to-face 4-gon k=2 |" in md.read_text()
+    # the cone usage of the most loaded contacts, read at the end of the squeeze and of the lift
+    cone = f["rows_friction_cone"]
+    assert cone["squeezed_rows"] == 2 and cone["carried_whole_rows"] <= 2
+    assert "Friction cone usage of the most loaded grip contact" in md.read_text()
     # two squares face to face at mu 0.5 are lifted whole (they hold in the current cell too)
     from mogbench.validation.trials import Trial, run_trial
 
@@ -224,6 +228,75 @@ def test_contact_depth_is_the_deepest_overlap_per_pair_class():
     assert depth["object-table"] == pytest.approx(2.0, abs=1e-3)
     assert depth["object-object"] == pytest.approx(1.5, abs=1e-3)
     assert "pad-object" not in depth
+
+
+def _sphere_on_incline(incline_deg: float, mu: float, mu_roll: float, radius: float, steps: int = 500):
+    import mujoco
+
+    c, s_ = math.cos(math.radians(incline_deg)), math.sin(math.radians(incline_deg))
+    # the plane turned about y by the incline; the sphere rests on it (its centre one radius along the normal)
+    xml = f"""<mujoco><option cone="elliptic" noslip_iterations="50"/><worldbody>
+      <geom name="table_top" type="plane" size="1 1 .01" euler="0 {incline_deg} 0"
+            friction="{mu} {mu_roll} {mu_roll}" condim="6"/>
+      <body pos="{radius * s_} 0 {radius * c}"><freejoint/>
+        <geom name="ball" type="sphere" size="{radius}" mass="0.05" friction="{mu} {mu_roll} {mu_roll}" condim="6"/>
+      </body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    return m, d
+
+
+def test_cone_usage_splits_a_resting_contact_into_its_sliding_and_rolling_parts():
+    """A ball held still on an incline by friction and rolling resistance:
+    the contact carries f = m g sin(a) along the slope and, about the
+    contact, the moment f r, so sliding uses tan(a) / mu of its cone and
+    rolling r tan(a) / mu_roll; the elliptic cone adds them in quadrature."""
+    from mogbench.validation.friction import cone_usage, contact_cone_usage
+
+    a, mu, mu_roll, r = 10.0, 1.0, 0.02, 0.01
+    m, d = _sphere_on_incline(a, mu, mu_roll, r)
+    assert d.ncon == 1 and np.linalg.norm(d.qvel) < 1e-3  # at rest
+    u = cone_usage(m, d, 0)
+    t = math.tan(math.radians(a))
+    assert u.normal_n == pytest.approx(0.05 * 9.81 * math.cos(math.radians(a)), rel=0.02)
+    assert u.sliding == pytest.approx(t / mu, rel=0.03)
+    assert u.rolling == pytest.approx(r * t / mu_roll, rel=0.03)
+    assert u.torsional == pytest.approx(0.0, abs=1e-3)
+    assert u.total == pytest.approx(t * math.hypot(1 / mu, r / mu_roll), rel=0.03)
+    assert u.sliding_left == pytest.approx(math.sqrt(1 - u.rolling ** 2), rel=1e-6)
+    # by pair class, and left out when it carries less than the minimum normal force
+    assert contact_cone_usage(m, d, {0: "table", 1: "object"})["object-table"] == u
+    assert contact_cone_usage(m, d, {0: "table", 1: "object"}, min_normal_n=1.0) == {}
+    # with less rolling resistance than r tan(a) / mu_roll = 1 needs, the ball rolls down: at the cone's limit
+    m, d = _sphere_on_incline(a, mu, 0.05 * mu_roll, r, steps=100)
+    rolling = cone_usage(m, d, 0)
+    assert d.qvel[0] > 0.01 and rolling.total == pytest.approx(1.0, abs=0.02)
+
+
+def test_cone_section_splits_carried_rows_by_whether_a_contact_was_at_the_limit():
+    from mogbench.validation.bench import _cone
+
+    def trial(lifted, whole, squeeze, lift):
+        def u(total, rolling):
+            return {"total": total, "sliding": 0.1, "torsional": 0.0, "rolling": rolling,
+                    "sliding_left": math.sqrt(1 - rolling ** 2), "normal_n": 10.0}
+        return {"lifted": lifted, "lifted_whole": whole,
+                "cone": {"squeeze": {"pad-object": u(*squeeze)}, "lift": {"object-object": u(*lift)} if lift else {}}}
+
+    results = [trial(3, True, (0.5, 0.4), (0.6, 0.5)),      # carried, below the limit, delivered
+               {"lifted": 3, "lifted_whole": True,          # only the table's contact at the limit: not the grip's
+                "cone": {"squeeze": {"object-table": {"total": 1.0}}, "lift": {}}},
+               trial(3, False, (0.99, 0.98), (1.0, 0.99)),  # carried at the limit (rolling), dropped
+               trial(3, True, (0.99, 0.6), (0.99, 0.6)),    # carried at the limit, delivered
+               trial(1, False, (1.0, 0.2), None)]            # not carried whole
+    c = _cone(results, [3, 3, 3, 3, 3])
+    assert c["squeezed_rows"] == 4 and c["squeeze_at_limit"] == 3 and c["carried_whole_rows"] == 3
+    assert c["carried_at_limit"] == {"rows": 2, "delivered_whole": 1, "fraction": 0.5}
+    assert c["carried_below_limit"] == {"rows": 1, "delivered_whole": 1, "fraction": 1.0}
+    assert c["at_limit_largest_component"] == {"rolling": 2}
+    assert c["at_limit_sliding_left_p50"] == pytest.approx(np.median([math.sqrt(1 - 0.99 ** 2), 0.8]), abs=1e-3)
 
 
 def test_planner_section_pools_several_runs_and_counts_causes(tmp_path):

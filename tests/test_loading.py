@@ -350,7 +350,7 @@ def toy_run(tmp_path_factory):
 def test_episode_loader_fuzz(toy_run):
     from mogbench.harness.results import ResultsDir, run_options
     from mogbench.methods.registry import get_method
-    from mogbench.report.runs import load_episode_doc
+    from mogbench.harness.results import load_episode_doc
 
     exp, out = toy_run
     spec = exp.episode_specs(exp.methods[0])[0]

@@ -28,6 +28,7 @@ COMMANDS = (
     "bench",
     "report",
     "replay",
+    "explain",
     "regress",
     "calibrate",
     "audit",

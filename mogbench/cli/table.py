@@ -75,7 +75,7 @@ def _scored_as(path, summary: dict, protocol: str) -> dict:  # noqa: ANN001
     from mogbench.errors import ResultsError
     from mogbench.harness.protocol_results import protocol_summary
     from mogbench.harness.protocols import Protocol
-    from mogbench.report.runs import load_episode_doc
+    from mogbench.harness.results import load_episode_doc
 
     if summary.get("protocol"):
         raise ResultsError(f"{path}: already a {summary['protocol']['protocol']} run; --score-as is for decluttering runs")

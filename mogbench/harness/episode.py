@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
 from mogbench.backends.base import Uncertainty
-from mogbench.harness.declutter import Limits
+from mogbench.harness.declutter import Limits, Recorder
 from mogbench.harness.protocols import DECLUTTER, Task, run_task
 from mogbench.harness.records import AttemptRecord
 from mogbench.harness.seeding import episode_rngs
@@ -90,6 +90,20 @@ class EpisodeSpec:
     def to_json(self) -> dict:
         return {**self.identity(), "scene_source": self.scene_source}
 
+    @staticmethod
+    def from_document(doc: Mapping) -> EpisodeSpec:
+        """The specification an episode document (``run_episode``'s) was run
+        from: its ``spec`` and ``scene``, so the episode can be run again."""
+        s = doc["spec"]
+        return EpisodeSpec(
+            method=s["method"], scene_name=s["scene_name"], seed=int(s["seed"]), scene=doc["scene"],
+            scene_source=s.get("scene_source", "<episode document>"), object_set=s["object_set"],
+            backend=s["backend"], backend_options=dict(s.get("backend_options", {})),
+            uncertainty=Uncertainty(**s["uncertainty"]), perception=bool(s["perception"]),
+            limits=Limits(**s["limits"]), conditions=s.get("conditions", "parallel-jaw"), model=s.get("model"),
+            task=Task.from_json(s.get("task")),
+        )
+
 
 def _progress_printer(spec: EpisodeSpec):
     def on_attempt(rec: AttemptRecord, n_objects: int) -> None:
@@ -107,8 +121,10 @@ def _progress_printer(spec: EpisodeSpec):
     return on_attempt
 
 
-def run_episode(spec: EpisodeSpec) -> dict:
-    """The episode document: schema, spec, per-episode metrics and the full record."""
+def run_episode(spec: EpisodeSpec, observer: Recorder | None = None) -> dict:
+    """The episode document: schema, spec, per-episode metrics and the full record.
+    ``observer`` watches the episode as a replay recorder does (``mogbench
+    explain``); it is not part of the episode's identity and changes nothing."""
     from threadpoolctl import threadpool_limits
 
     from mogbench import __version__
@@ -125,8 +141,10 @@ def run_episode(spec: EpisodeSpec) -> dict:
     rngs = episode_rngs(spec.method, spec.seed, spec.task.rng_key())
     backend = make_backend(spec.backend, spec.object_set, spec.uncertainty, spec.perception, spec.backend_options,
                            record=spec.record_path is not None)
-    recorder = None
+    recorder = observer
     if spec.record_path is not None:
+        if observer is not None:
+            raise ValueError("run_episode: an observer and a replay recording cannot both watch one episode")
         from mogbench.replay.recorder import EpisodeRecorder
 
         recorder = EpisodeRecorder(spec.record_path, recording_id=spec.episode_id)
@@ -140,8 +158,8 @@ def run_episode(spec: EpisodeSpec) -> dict:
             record = run_task(backend, planner, scene, spec.limits, spec.task, rngs.world, rngs.planner,
                               on_attempt=_progress_printer(spec) if spec.progress else None, recorder=recorder)
     finally:
-        if recorder is not None:
-            recorder.close()
+        if recorder is not None and recorder is not observer:
+            recorder.close()  # the replay's file
         backend.close()
     rec = record.to_json()
     return {

@@ -57,6 +57,14 @@ def check_episode_doc(doc: dict, path: Path) -> dict:
     return doc
 
 
+def load_episode_doc(path: str | Path) -> dict:
+    """One episode document (``harness.episode.run_episode``), schema-checked."""
+    doc = load_object(path, "episode", fmt="json")
+    if doc.get("schema") != EPISODE_SCHEMA:
+        raise ResultsError(f"{path}: not a mogbench episode (schema {doc.get('schema')!r}, expected {EPISODE_SCHEMA!r})")
+    return check_episode_doc(doc, Path(path))
+
+
 def run_options(spec: EpisodeSpec, protocol: dict | None = None) -> dict:
     """The options shared by every episode of a run (all but the scene and,
     under a protocol, the episode's task, replaced by the protocol's options)."""

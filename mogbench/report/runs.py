@@ -11,9 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mogbench.errors import ResultsError
-from mogbench.harness.episode import EPISODE_SCHEMA
-from mogbench.harness.results import check_episode_doc, find_summaries, load_summary
-from mogbench.loading import load_object
+from mogbench.harness.results import find_summaries, load_episode_doc, load_summary
 
 
 @dataclass(frozen=True)
@@ -23,14 +21,6 @@ class RunData:
     """How the report names this run: the method's label, with the directory when labels repeat."""
     summary: dict
     episodes: tuple[dict, ...]
-
-
-def load_episode_doc(path: Path) -> dict:
-    """One episode document (``harness.episode.run_episode``), schema-checked."""
-    doc = load_object(path, "episode", fmt="json")
-    if doc.get("schema") != EPISODE_SCHEMA:
-        raise ResultsError(f"{path}: not a mogbench episode (schema {doc.get('schema')!r}, expected {EPISODE_SCHEMA!r})")
-    return check_episode_doc(doc, Path(path))
 
 
 def load_runs(paths: Sequence[str | Path]) -> list[RunData]:

@@ -116,6 +116,29 @@ def _row_trials(args, families, ks, arrangements):
     return layouts, trials
 
 
+def row_trial(config: str, index: int, seed: int = 0, object_set: str = "frictional", grip_force: float | None = None,
+              exact: bool = False, materials: Path | None = None):
+    """Trial ``index`` of the row configuration named ``config`` (as ``bench holds``
+    names its rows, e.g. 'vertex-to-face 3-gon k=3'), drawn as the suite draws it."""
+    from argparse import Namespace
+    from dataclasses import replace
+
+    from mogbench.backends.mujoco.materials import GRIP_FORCE_N
+
+    from .rows import ARRANGEMENTS
+
+    if index < 0:
+        raise ConfigError(f"--trial must be 0 or more, got {index}")
+    args = Namespace(object_set=object_set, grip_force=GRIP_FORCE_N if grip_force is None else grip_force,
+                     trials=index + 1, seed=seed, exact=exact, no_mixed=False)
+    layouts, trials = _row_trials(args, tuple(range(3, 9)), (2, 3, 4), ARRANGEMENTS)
+    if config not in layouts:
+        raise ConfigError(f"--row {config!r}: no such row; bench holds names them like "
+                          f"{', '.join(repr(n) for n in list(layouts)[:3])} (see its output)")
+    t = next(t for t in trials if t.config == config and t.index == index)
+    return t if materials is None else replace(t, materials=str(materials))
+
+
 def _threshold_trials(args):
     """Wedge pairs below and above phi* for both object sets."""
     from .friction import MAX_WEDGE_DEG, wedge_pair, wedge_threshold_deg
@@ -223,6 +246,45 @@ def _depths(results: list[dict]) -> dict[str, dict]:
                 "max": round(max(v), 3)} for k, v in sorted(by.items())}
 
 
+GRIP_PAIRS = ("pad-object", "object-object")
+
+
+def _cone(results: list[dict], ks: list[int]) -> dict:
+    """Friction cone usage of the rows' most loaded grip contacts (pad-object and object-object, ``trials.PickProbe``):
+    at the end of the squeeze, and at the end of the lift for the rows carried
+    whole, split by whether a contact was at the cone's limit, with what
+    became of those rows and which friction component took most of the cone."""
+    from .friction import AT_CONE_LIMIT
+
+    def worst(r: dict, phase: str) -> dict | None:
+        # the grip's contacts: prisms squeezed along the table slide on it, as they should
+        by = [u for k, u in r.get("cone", {}).get(phase, {}).items() if k in GRIP_PAIRS]
+        return max(by, key=lambda u: u["total"]) if by else None
+
+    squeezed = [w for r in results if (w := worst(r, "squeeze")) is not None]
+    carried = [(r, worst(r, "lift")) for r, k in zip(results, ks) if r["lifted"] == k]
+    carried = [(r, w) for r, w in carried if w is not None]
+    at = [(r, w) for r, w in carried if w["total"] >= AT_CONE_LIMIT]
+    below = [(r, w) for r, w in carried if w["total"] < AT_CONE_LIMIT]
+    parts = Counter(max(("sliding", "torsional", "rolling"), key=lambda c: w[c]) for _, w in at)
+
+    def whole(group: list) -> dict:
+        n = len(group)
+        d = sum(r["lifted_whole"] for r, _ in group)
+        return {"rows": n, "delivered_whole": d, "fraction": round(d / n, 3) if n else None}
+
+    return {
+        "limit": AT_CONE_LIMIT,
+        "squeezed_rows": len(squeezed),
+        "squeeze_at_limit": sum(w["total"] >= AT_CONE_LIMIT for w in squeezed),
+        "carried_whole_rows": len(carried),
+        "carried_at_limit": whole(at),
+        "carried_below_limit": whole(below),
+        "at_limit_largest_component": dict(sorted(parts.items())),
+        "at_limit_sliding_left_p50": round(float(np.median([w["sliding_left"] for _, w in at])), 3) if at else None,
+    }
+
+
 def _speeds(values: list[float]) -> dict:
     if not values:
         return {}
@@ -315,6 +377,8 @@ def run_bench(args: argparse.Namespace) -> dict:
     figures["rows_left_table_per_100_grasps_by_cause"] = _per_100(causes, grasps)
     figures["rows_contact_depth_mm"] = _depths(row_results)
     figures["rows_peak_speed_closing_m_s"] = _speeds([r["peak_speed_m_s"] for r in row_results])
+    row_ks = [lay.k for name, lay in parts.get("rows", {}).items() for _ in by_cfg[name]]
+    figures["rows_friction_cone"] = _cone(row_results, row_ks)
 
     if "planner" in sections:
         figures["planner"] = _planner_section(args)

@@ -10,6 +10,7 @@ the cell, whatever the materials description says.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -72,27 +73,104 @@ def model_mu(model: mujoco.MjModel, object_geoms) -> dict[str, float]:
 
 
 def _contacts_by_pair_class(data: mujoco.MjData, classes: dict[int, str]):
-    """(pair class, contact) for each contact MuJoCo made between two classified geoms."""
+    """(pair class, index, contact) for each contact MuJoCo made between two classified geoms."""
     for i in range(data.ncon):
         c = data.contact[i]
         a, b = classes.get(int(c.geom1)), classes.get(int(c.geom2))
         k = pair_class(a, b) if a is not None and b is not None else None
         if k is not None:
-            yield k, c
+            yield k, i, c
 
 
 def contact_mu(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str]) -> dict[str, float]:
     """The sliding friction of the contacts MuJoCo made, by pair class (the
     value it used, from ``data.contact``)."""
-    return {k: round(float(c.friction[0]), 4) for k, c in _contacts_by_pair_class(data, classes)}
+    return {k: round(float(c.friction[0]), 4) for k, _, c in _contacts_by_pair_class(data, classes)}
 
 
 def contact_depth_mm(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str]) -> dict[str, float]:
     """The deepest penetration of the contacts MuJoCo made, by pair class [mm]:
     how far its soft contacts let the bodies overlap to carry their force."""
     out: dict[str, float] = {}
-    for k, c in _contacts_by_pair_class(data, classes):
+    for k, _, c in _contacts_by_pair_class(data, classes):
         out[k] = max(out.get(k, 0.0), round(-1000.0 * float(c.dist), 3))
+    return out
+
+
+MIN_CONE_NORMAL_N = 0.1
+"""Contacts carrying less normal force than this are left out of the cone
+usage: a grazing contact's ratio of friction to a vanishing normal force says
+nothing about the grip (the lightest prism weighs 0.06 N, the grip 20-235 N)."""
+AT_CONE_LIMIT = 0.98
+"""A contact whose cone usage reaches this is at the limit: it slips (slides,
+turns or rolls) under any further load."""
+
+
+@dataclass(frozen=True)
+class ConeUsage:
+    """How much of its friction cone one contact uses, each friction component
+    as a fraction of what the normal force N allows that component alone:
+    sliding |f_t| / (mu N), torsional |tau_n| / (mu_spin N), rolling
+    |tau_t| / (mu_roll N) (the edge patch's moment, docs/mujoco.md).
+
+    MuJoCo's elliptic cone bounds the root sum of squares (``total``) by 1, so
+    the components share one budget: a hinge carrying its edge moment at the
+    limit leaves its contact no sliding friction (``sliding_left``). A real
+    strip contact takes its moment from where the normal pressure sits and its
+    friction from the shear, so there only sliding and torsion share a budget."""
+
+    sliding: float
+    torsional: float
+    rolling: float
+    normal_n: float
+
+    @property
+    def total(self) -> float:
+        return math.sqrt(self.sliding ** 2 + self.torsional ** 2 + self.rolling ** 2)
+
+    @property
+    def sliding_left(self) -> float:
+        """The share of mu N that sliding could still take, given the moments."""
+        return math.sqrt(max(0.0, 1.0 - self.torsional ** 2 - self.rolling ** 2))
+
+    def to_json(self) -> dict[str, float]:
+        return {"total": round(self.total, 3), "sliding": round(self.sliding, 3),
+                "torsional": round(self.torsional, 3), "rolling": round(self.rolling, 3),
+                "sliding_left": round(self.sliding_left, 3), "normal_n": round(self.normal_n, 2)}
+
+
+def cone_usage(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> ConeUsage:
+    """The friction cone usage of contact ``i`` (``data.contact[i]``), from the
+    force the solver gave it (``mj_contactForce``: normal, two tangential
+    forces, then the torque about the normal and about the two tangents, as
+    many as the contact's condim) and the friction it used (``contact.friction``:
+    sliding, sliding, torsional, rolling, rolling)."""
+    c = data.contact[i]
+    f = np.zeros(6)
+    mujoco.mj_contactForce(model, data, i, f)
+    n, mu, dim = float(f[0]), c.friction, int(c.dim)
+
+    def part(values, coeff: float) -> float:
+        return float(np.linalg.norm(values) / (coeff * n)) if n > 0 and coeff > 0 else 0.0
+
+    return ConeUsage(
+        sliding=part(f[1:3], mu[0]) if dim >= 3 else 0.0,
+        torsional=part(f[3:4], mu[2]) if dim >= 4 else 0.0,
+        rolling=part(f[4:6], mu[3]) if dim >= 6 else 0.0,
+        normal_n=n,
+    )
+
+
+def contact_cone_usage(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str],
+                       min_normal_n: float = MIN_CONE_NORMAL_N) -> dict[str, ConeUsage]:
+    """Per pair class, the contact that uses most of its friction cone (of the
+    contacts carrying at least ``min_normal_n``): how near the grip is to
+    slipping, and through which component."""
+    out: dict[str, ConeUsage] = {}
+    for k, i, _ in _contacts_by_pair_class(data, classes):
+        u = cone_usage(model, data, i)
+        if u.normal_n >= min_normal_n and (k not in out or u.total > out[k].total):
+            out[k] = u
     return out
 
 

@@ -89,9 +89,9 @@ class _TrueStateRecorder:
         self.peaks: list[float] = []
 
     def on_reset(self, backend, scene) -> None:
-        from .trials import ClosingProbe
+        from .trials import PickProbe
 
-        self.probe = ClosingProbe(backend)
+        self.probe = PickProbe(backend)
 
     def on_observe(self, observation, backend) -> None:
         self.states.append({o.id: o.vertices for o in backend.true_state().objects})

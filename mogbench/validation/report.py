@@ -25,6 +25,22 @@ def _depth(d: dict) -> str:
     return "; ".join(f"{k} p50 {v['p50']:.2f} p90 {v['p90']:.2f} max {v['max']:.2f} mm" for k, v in d.items()) or "-"
 
 
+def _cone(c: dict) -> str:
+    if not c or not c["squeezed_rows"]:
+        return "-"
+    at, below = c["carried_at_limit"], c["carried_below_limit"]
+
+    def whole(g: dict) -> str:
+        return f"{g['delivered_whole']}/{g['rows']} delivered whole" if g["rows"] else "none"
+
+    parts = ", ".join(f"{k} {v}" for k, v in c["at_limit_largest_component"].items()) or "-"
+    left = "-" if c["at_limit_sliding_left_p50"] is None else f"{c['at_limit_sliding_left_p50']:.2f}"
+    return (f"a grip contact at >= {c['limit']:g} of its cone at the end of the squeeze in {c['squeeze_at_limit']} of "
+            f"{c['squeezed_rows']} rows; of the {c['carried_whole_rows']} rows carried whole at the end of the lift, "
+            f"at the limit: {whole(at)}, below it: {whole(below)}; at the limit, the largest part: {parts}; "
+            f"sliding friction left there (share of mu N, median): {left}")
+
+
 def text_lines(f: dict) -> dict:
     """Label -> aligned line, for the generic ``bench`` printer."""
     out: dict[str, str] = {"object set / grip force": f"{f['object_set']} / {f['grip_force_n']:g} N"}
@@ -52,6 +68,7 @@ def text_lines(f: dict) -> dict:
             f"{_causes(f['rows_left_table_per_100_grasps_by_cause'])}")
         out["rows: deepest contact penetration"] = _depth(f["rows_contact_depth_mm"])
         out["rows: peak object speed closing"] = _speed(f["rows_peak_speed_closing_m_s"])
+        out["rows: friction cone usage"] = _cone(f.get("rows_friction_cone", {}))
     p = f.get("planner")
     if p:
         out["planner basis"] = p["basis"]
@@ -81,7 +98,9 @@ def markdown(f: dict) -> str:
         lines += ["", f"Off the table per 100 row grasps: {f['rows_left_table_per_100_grasps']} (target <= 1; by cause: "
                   f"{_causes(f['rows_left_table_per_100_grasps_by_cause'])}). "
                   f"Peak object speed while closing: {_speed(f['rows_peak_speed_closing_m_s'])}. "
-                  f"Deepest contact penetration at the end of the squeeze: {_depth(f['rows_contact_depth_mm'])}.", ""]
+                  f"Deepest contact penetration at the end of the squeeze: {_depth(f['rows_contact_depth_mm'])}.", "",
+                  f"Friction cone usage of the most loaded grip contact (pad-object, object-object): "
+                  f"{_cone(f.get('rows_friction_cone', {}))}.", ""]
     if f.get("thresholds"):
         lines += ["| wedge pair | phi | phi* | predicted | lifted whole | agrees | mu used (pad-object, object-object) |",
                   "|---|---|---|---|---|---|---|"]

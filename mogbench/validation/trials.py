@@ -20,7 +20,7 @@ from mogbench.backends.base import Uncertainty
 from mogbench.grasp import Grasp
 from mogbench.scene.format import Scene, SceneObject, check_no_overlaps
 
-from .friction import contact_depth_mm, contact_mu, geom_classes
+from .friction import ConeUsage, contact_cone_usage, contact_depth_mm, contact_mu, geom_classes
 from .rows import MAX_GAP_M, MAX_W_OFFSET_M, MAX_YAW_OFFSET_RAD, RowLayout, place
 
 ROW_XY = (0.0, 0.0)
@@ -30,24 +30,40 @@ PAPER_CONTROL_NOISE = Uncertainty(sigma_x=0.0, sigma_u_xy=0.002, sigma_u_theta=m
 layout, so state noise plays no part."""
 
 
-class ClosingProbe:
-    """Peak linear speed of any object while the jaws close (the 'closing'
-    phases of the pick cycle), sampled every simulation step through the
-    cell's recorder hook, and the friction MuJoCo used in each pair class and
-    the deepest penetration of each at the end of the squeeze. Installed on a backend after reset; the pick
-    cycle itself is untouched."""
+class PickProbe:
+    """What the pick cycle's state says beyond its outcome, read without
+    changing it: the peak linear speed of any object while the jaws close
+    (every step of the 'closing' phases, through the cell's recorder hook);
+    at the end of the squeeze, the friction MuJoCo used in each pair class and
+    the deepest penetration of each; and the friction cone usage of each pair
+    class's most loaded contact at the end of the squeeze and at the end of
+    the lift, when the jaws carry the objects (``friction.ConeUsage``).
+    Installed on a backend after reset; the pick cycle itself is untouched."""
 
     def __init__(self, backend) -> None:
         self.peak = 0.0
         self.mu_used: dict[str, float] = {}
         self.depth_mm: dict[str, float] = {}
+        self.cone: dict[str, dict[str, ConeUsage]] = {}
+        """'squeeze' and 'lift': pair class -> the most loaded contact's cone usage."""
         cell = backend._cell
         h = backend.h
         self._dof = np.array([h.object_dof[i] for i in h.object_ids])[:, None] + np.arange(3)
         self._classes = geom_classes(backend.model, h.object_geom_to_id)
         run = cell.run
 
-        def run_closing(phase, traj, gripper=None, watch=None, stop_when=None):
+        def end_of(phase: str) -> None:
+            m, d = backend.model, backend.data
+            self.cone[phase] = contact_cone_usage(m, d, self._classes)
+            if phase == "squeeze":
+                self.mu_used.update(contact_mu(m, d, self._classes))
+                self.depth_mm = contact_depth_mm(m, d, self._classes)
+
+        def probed_run(phase, traj, gripper=None, watch=None, stop_when=None):
+            if phase == "lift":
+                out = run(phase, traj, gripper, watch=watch, stop_when=stop_when)
+                end_of("lift")
+                return out
             if phase != "closing":
                 return run(phase, traj, gripper, watch=watch, stop_when=stop_when)
             saved = (cell.recorder, cell.record_period_s, cell._next_record)
@@ -65,13 +81,15 @@ class ClosingProbe:
                 return run(phase, traj, gripper, watch=watch, stop_when=stop_when)
             finally:
                 cell.recorder, cell.record_period_s, cell._next_record = saved[0], saved[1], next_saved[0]
-                self.mu_used.update(contact_mu(backend.model, backend.data, self._classes))
-                self.depth_mm = contact_depth_mm(backend.model, backend.data, self._classes)
+                end_of("squeeze")  # the last closing phase (the grip settle) ends the squeeze
 
-        cell.run = run_closing
+        cell.run = probed_run
+
+    def cone_json(self) -> dict[str, dict[str, dict[str, float]]]:
+        return {phase: {k: u.to_json() for k, u in sorted(by.items())} for phase, by in self.cone.items()}
 
 
-def peak_closing_speed(outcome, probe: ClosingProbe) -> float:
+def peak_closing_speed(outcome, probe: PickProbe) -> float:
     """The backend's own figure once it reports one, else the probe's."""
     v = (outcome.extra or {}).get("peak_object_speed_closing_m_s")
     return float(probe.peak if v is None else v)
@@ -153,7 +171,7 @@ def run_trial(t: Trial) -> dict:
     backend = MujocoBackend(object_set=t.object_set, uncertainty=noise, grip_force=t.grip_force, materials_table=table)
     try:
         backend.reset(scene, rng)
-        probe = ClosingProbe(backend)
+        probe = PickProbe(backend)
         out = backend.execute(Grasp(ROW_XY[0], ROW_XY[1], 0.0))
     finally:
         backend.close()
@@ -162,12 +180,14 @@ def run_trial(t: Trial) -> dict:
         "index": t.index,
         "lifted_whole": len(set(out.in_box)) == t.layout.k,
         "delivered": len(set(out.in_box)),
+        "lifted": len((out.extra or {}).get("lifted", ())),
         "left_table": len(out.left_table),
         "left_table_by_cause": off_table_causes(out.left_table, out.extra),
         "failure": out.failure,
         "peak_speed_m_s": round(peak_closing_speed(out, probe), 4),
         "mu_used": probe.mu_used,
         "depth_mm": probe.depth_mm,
+        "cone": probe.cone_json(),
     }
 
 
@@ -205,9 +225,9 @@ def run_push_trial(t: Trial) -> dict:
     finally:
         backend.close()
     return {
-        "config": t.config, "index": t.index, "lifted_whole": moved <= SLID_M, "delivered": 0, "left_table": 0,
+        "config": t.config, "index": t.index, "lifted_whole": moved <= SLID_M, "delivered": 0, "lifted": 0, "left_table": 0,
         "left_table_by_cause": {}, "failure": None if moved <= SLID_M else f"slid {1000 * moved:.0f} mm",
-        "peak_speed_m_s": round(peak, 4), "mu_used": used, "depth_mm": {},
+        "peak_speed_m_s": round(peak, 4), "mu_used": used, "depth_mm": {}, "cone": {},
     }
 
 
