@@ -275,6 +275,34 @@ def test_cone_usage_splits_a_resting_contact_into_its_sliding_and_rolling_parts(
     assert d.qvel[0] > 0.01 and rolling.total == pytest.approx(1.0, abs=0.02)
 
 
+def test_slip_speed_is_the_relative_sliding_at_the_contact_point():
+    """A box sliding on a frictionless plane slips at its speed; a ball rolling
+    without slipping moves at the same speed but does not slip (its contact
+    point is at rest: the bodies' velocities at the point, not their centres')."""
+    import mujoco
+
+    from mogbench.validation.friction import contact_slip_speed
+
+    def world(body: str, mu: float):
+        return mujoco.MjModel.from_xml_string(f"""<mujoco><option cone="elliptic" gravity="0 0 -9.81"/><worldbody>
+          <geom name="table_top" type="plane" size="1 1 .01" friction="{mu} 0 0"/>
+          <body pos="0 0 .01"><freejoint/>{body}</body></worldbody></mujoco>""")
+
+    m = world('<geom type="box" size=".01 .01 .01" mass=".02" friction="0 0 0"/>', 0.0)
+    d = mujoco.MjData(m)
+    d.qvel[0] = 0.1
+    mujoco.mj_forward(m, d)
+    assert d.ncon >= 1 and contact_slip_speed(m, d, 0) == pytest.approx(0.1, rel=1e-6)
+    m = world('<geom type="sphere" size=".01" mass=".02" friction="1 0 0"/>', 1.0)
+    d = mujoco.MjData(m)
+    d.qvel[0], d.qvel[4] = 0.1, 0.1 / 0.01  # v = omega r: rolling
+    mujoco.mj_forward(m, d)
+    assert d.ncon == 1 and contact_slip_speed(m, d, 0) == pytest.approx(0.0, abs=1e-9)
+    d.qvel[4] = 0.0  # the same speed without turning: it skids at 0.1
+    mujoco.mj_forward(m, d)
+    assert contact_slip_speed(m, d, 0) == pytest.approx(0.1, rel=1e-6)
+
+
 def test_cone_section_splits_carried_rows_by_whether_a_contact_was_at_the_limit():
     from mogbench.validation.bench import _cone
 
@@ -282,12 +310,12 @@ def test_cone_section_splits_carried_rows_by_whether_a_contact_was_at_the_limit(
         def u(total, rolling):
             return {"total": total, "sliding": 0.1, "torsional": 0.0, "rolling": rolling,
                     "sliding_left": math.sqrt(1 - rolling ** 2), "normal_n": 10.0}
-        return {"lifted": lifted, "lifted_whole": whole,
+        return {"lifted": lifted, "lifted_whole": whole, "creep_mm_s": 2.0 if not whole else 0.1,
                 "cone": {"squeeze": {"pad-object": u(*squeeze)}, "lift": {"object-object": u(*lift)} if lift else {}}}
 
     results = [trial(3, True, (0.5, 0.4), (0.6, 0.5)),      # carried, below the limit, delivered
                {"lifted": 3, "lifted_whole": True,          # only the table's contact at the limit: not the grip's
-                "cone": {"squeeze": {"object-table": {"total": 1.0}}, "lift": {}}},
+                "cone": {"squeeze": {"object-table": {"total": 1.0}}, "lift": {}}, "creep_mm_s": None},
                trial(3, False, (0.99, 0.98), (1.0, 0.99)),  # carried at the limit (rolling), dropped
                trial(3, True, (0.99, 0.6), (0.99, 0.6)),    # carried at the limit, delivered
                trial(1, False, (1.0, 0.2), None)]            # not carried whole
@@ -297,6 +325,11 @@ def test_cone_section_splits_carried_rows_by_whether_a_contact_was_at_the_limit(
     assert c["carried_below_limit"] == {"rows": 1, "delivered_whole": 1, "fraction": 1.0}
     assert c["at_limit_largest_component"] == {"rolling": 2}
     assert c["at_limit_sliding_left_p50"] == pytest.approx(np.median([math.sqrt(1 - 0.99 ** 2), 0.8]), abs=1e-3)
+    # creep while carried, over the three rows carried whole: the dropped one crept at 2 mm/s
+    cr = c["creep_while_carried"]
+    assert cr["rows"] == 3 and cr["max_mm_s"] == 2.0 and cr["p50_mm_s"] == 0.1
+    assert cr["creeping"] == {"rows": 1, "delivered_whole": 0, "fraction": 0.0}
+    assert cr["not_creeping"] == {"rows": 2, "delivered_whole": 2, "fraction": 1.0}
 
 
 def test_planner_section_pools_several_runs_and_counts_causes(tmp_path):

@@ -282,7 +282,31 @@ def _cone(results: list[dict], ks: list[int]) -> dict:
         "carried_below_limit": whole(below),
         "at_limit_largest_component": dict(sorted(parts.items())),
         "at_limit_sliding_left_p50": round(float(np.median([w["sliding_left"] for _, w in at])), 3) if at else None,
+        "creep_while_carried": _creep([r for r, _ in carried]),
     }
+
+
+CREEPING_MM_S = 1.0
+"""Slip inside the cone faster than this is creep that matters: over the 2-3 s carry it adds up to millimetres,
+more than an edge patch is wide (static friction would allow none)."""
+
+
+def _creep(carried: list[dict]) -> dict:
+    """The fastest slip inside the cone while carried to the box, over the rows carried whole, and what
+    became of the rows that crept faster than CREEPING_MM_S."""
+    v = [r["creep_mm_s"] for r in carried if r.get("creep_mm_s") is not None]
+    fast = [r for r in carried if (r.get("creep_mm_s") or 0.0) > CREEPING_MM_S]
+    slow = [r for r in carried if r.get("creep_mm_s") is not None and r["creep_mm_s"] <= CREEPING_MM_S]
+
+    def whole(group: list) -> dict:
+        d = sum(r["lifted_whole"] for r in group)
+        return {"rows": len(group), "delivered_whole": d, "fraction": round(d / len(group), 3) if group else None}
+
+    if not v:
+        return {"rows": 0}
+    return {"rows": len(v), "threshold_mm_s": CREEPING_MM_S,
+            **{f"p{q}_mm_s": round(float(np.percentile(v, q)), 3) for q in (50, 90)}, "max_mm_s": round(max(v), 3),
+            "creeping": whole(fast), "not_creeping": whole(slow)}
 
 
 def _speeds(values: list[float]) -> dict:

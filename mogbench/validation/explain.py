@@ -24,7 +24,7 @@ import numpy as np
 from mogbench.backends.mujoco.world import PAD_GEOMS
 from mogbench.errors import ConfigError, ResultsError
 
-from .friction import AT_CONE_LIMIT, ConeUsage, cone_usage
+from .friction import AT_CONE_LIMIT, ConeUsage, cone_usage, contact_slip_speed
 
 SAMPLE_PERIOD_S = 0.25
 """Between phase ends, a sample every this much simulated time."""
@@ -56,12 +56,16 @@ class ContactSummary:
     face pushes on the prism; large, the pad's square edge presses into a prism face inclined to it, and the
     push is along that face's normal, so friction must hold the prism in the jaws like a wedge."""
 
+    slip_m_s: float = 0.0
+    """How fast the two bodies slide past each other at that point (``friction.contact_slip_speed``)."""
+
     @property
     def on_pad_edge(self) -> bool:
         return self.off_pad_normal_deg is not None and self.off_pad_normal_deg > PAD_EDGE_DEG
 
     def to_json(self) -> dict:
-        d = {"other": self.other, "normal_n": round(self.normal_n, 2), "cone": self.cone.to_json()}
+        d = {"other": self.other, "normal_n": round(self.normal_n, 2), "cone": self.cone.to_json(),
+             "slip_mm_s": round(1000.0 * self.slip_m_s, 3)}
         if self.across_pad_mm is None:
             return d
         return {**d, "across_pad_mm": round(self.across_pad_mm, 2), "off_pad_normal_deg": round(self.off_pad_normal_deg, 1)}
@@ -197,7 +201,8 @@ class AttemptWatcher:
                     across = 1000.0 * float((rot.T @ (d.contact[i].pos - d.geom_xpos[geom]))[1])
                     cos = abs(float(rot[:, 0] @ d.contact[i].frame[:3]))
                     off = float(np.degrees(np.arccos(min(1.0, cos))))
-                contacts.append(ContactSummary(other, sum(p[0].normal_n for p in points), u, across, off))
+                contacts.append(ContactSummary(other, sum(p[0].normal_n for p in points), u, across, off,
+                                               contact_slip_speed(m, d, i)))
             objs.append(ObjectSample(oid, 1000.0 * (float(d.qpos[q + 2]) - h.object_height[oid] / 2),
                                      float(np.linalg.norm(d.qvel[dof:dof + 3])), tuple(contacts)))
         self.samples.append(Sample(float(d.time) - self._t0, self._phase, at_end, tuple(objs)))
@@ -241,7 +246,8 @@ class Explanation:
                  f"outcome: in box {out['in_box']}, left the table {out['left_table']}, failure {out['failure']!r}",
                  "phases end at " + ", ".join(f"{n} {t:.2f} s" for n, t in out["extra"]["phases"]),
                  f"contacts: N = normal force summed over the points, cone = the most loaded point's use of its "
-                 f"friction cone (total, and sliding / torsional / rolling parts; '!' at >= {AT_CONE_LIMIT:g})", ""]
+                 f"friction cone (total, and sliding / torsional / rolling parts; '!' at >= {AT_CONE_LIMIT:g}), "
+                 f"slip = how fast the bodies slide past each other there", ""]
         for s in self.samples:
             # an object at rest that touches nothing (on the floor, in the box) says nothing more
             shown = [o for o in s.objects if (o.contacts and s.phase not in BEFORE_SQUEEZE) or o.speed_m_s >= RESTING_M_S
@@ -257,7 +263,7 @@ class Explanation:
                     where = "" if c.across_pad_mm is None else (
                         f" at {c.across_pad_mm:+.1f} mm" + (f", its edge ({c.off_pad_normal_deg:.0f} deg)" if c.on_pad_edge else ""))
                     parts.append(f"{c.other}{where}: N {c.normal_n:5.1f} cone {u.total:.2f}{mark}"
-                                 f"({u.sliding:.2f}/{u.torsional:.2f}/{u.rolling:.2f})")
+                                 f"({u.sliding:.2f}/{u.torsional:.2f}/{u.rolling:.2f}) slip {1000 * c.slip_m_s:.1f} mm/s")
                 lines.append(f"    object {o.object_id:>2}  base {o.lift_mm:6.1f} mm  {o.speed_m_s:5.2f} m/s  "
                              + ("; ".join(parts) or "no contacts"))
         lost = self.lost()

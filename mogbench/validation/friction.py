@@ -161,6 +161,37 @@ def cone_usage(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> ConeUsage:
     )
 
 
+def contact_slip_speed(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> float:
+    """How fast the two bodies of contact ``i`` slide past each other [m/s]:
+    their velocities at the contact point (``mj_jac``), less the part along the
+    normal. Inside the friction cone static friction allows none; MuJoCo's soft
+    contacts allow some (creep), which the noslip pass reduces."""
+    c = data.contact[i]
+    v = []
+    for g in (int(c.geom1), int(c.geom2)):
+        jacp = np.zeros((3, model.nv))
+        mujoco.mj_jac(model, data, jacp, None, c.pos, int(model.geom_bodyid[g]))
+        v.append(jacp @ data.qvel)
+    rel, n = v[1] - v[0], np.asarray(c.frame[:3])
+    return float(np.linalg.norm(rel - (rel @ n) * n))
+
+
+def contact_creep(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str],
+                  pair_classes: tuple[str, ...] = ("pad-object", "object-object"),
+                  min_normal_n: float = MIN_CONE_NORMAL_N) -> float:
+    """The fastest slip [m/s] among the contacts of ``pair_classes`` that are
+    inside their friction cone (below ``AT_CONE_LIMIT``, carrying at least
+    ``min_normal_n``): slip that static friction would not allow. 0 if none."""
+    out = 0.0
+    for k, i, _ in _contacts_by_pair_class(data, classes):
+        if k not in pair_classes:
+            continue
+        u = cone_usage(model, data, i)
+        if u.normal_n >= min_normal_n and u.total < AT_CONE_LIMIT:
+            out = max(out, contact_slip_speed(model, data, i))
+    return out
+
+
 def contact_cone_usage(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str],
                        min_normal_n: float = MIN_CONE_NORMAL_N) -> dict[str, ConeUsage]:
     """Per pair class, the contact that uses most of its friction cone (of the

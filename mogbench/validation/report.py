@@ -35,10 +35,15 @@ def _cone(c: dict) -> str:
 
     parts = ", ".join(f"{k} {v}" for k, v in c["at_limit_largest_component"].items()) or "-"
     left = "-" if c["at_limit_sliding_left_p50"] is None else f"{c['at_limit_sliding_left_p50']:.2f}"
+    cr = c.get("creep_while_carried") or {"rows": 0}
+    creep = "-" if not cr["rows"] else (
+        f"p50 {cr['p50_mm_s']:.2f} p90 {cr['p90_mm_s']:.2f} max {cr['max_mm_s']:.2f} mm/s; faster than "
+        f"{cr['threshold_mm_s']:g} mm/s: {whole(cr['creeping'])}, slower: {whole(cr['not_creeping'])}")
     return (f"a grip contact at >= {c['limit']:g} of its cone at the end of the squeeze in {c['squeeze_at_limit']} of "
             f"{c['squeezed_rows']} rows; of the {c['carried_whole_rows']} rows carried whole at the end of the lift, "
             f"at the limit: {whole(at)}, below it: {whole(below)}; at the limit, the largest part: {parts}; "
-            f"sliding friction left there (share of mu N, median): {left}")
+            f"sliding friction left there (share of mu N, median): {left}; fastest slip inside the cone "
+            f"(creep) while carried to the box: {creep}")
 
 
 def text_lines(f: dict) -> dict:

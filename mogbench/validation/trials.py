@@ -20,7 +20,7 @@ from mogbench.backends.base import Uncertainty
 from mogbench.grasp import Grasp
 from mogbench.scene.format import Scene, SceneObject, check_no_overlaps
 
-from .friction import ConeUsage, contact_cone_usage, contact_depth_mm, contact_mu, geom_classes
+from .friction import ConeUsage, contact_cone_usage, contact_creep, contact_depth_mm, contact_mu, geom_classes
 from .rows import MAX_GAP_M, MAX_W_OFFSET_M, MAX_YAW_OFFSET_RAD, RowLayout, place
 
 ROW_XY = (0.0, 0.0)
@@ -30,14 +30,20 @@ PAPER_CONTROL_NOISE = Uncertainty(sigma_x=0.0, sigma_u_xy=0.002, sigma_u_theta=m
 layout, so state noise plays no part."""
 
 
+CREEP_SAMPLE_S = 0.05
+"""How often the probe reads the grip's creep while the arm carries the objects to the box."""
+
+
 class PickProbe:
     """What the pick cycle's state says beyond its outcome, read without
     changing it: the peak linear speed of any object while the jaws close
     (every step of the 'closing' phases, through the cell's recorder hook);
     at the end of the squeeze, the friction MuJoCo used in each pair class and
-    the deepest penetration of each; and the friction cone usage of each pair
+    the deepest penetration of each; the friction cone usage of each pair
     class's most loaded contact at the end of the squeeze and at the end of
-    the lift, when the jaws carry the objects (``friction.ConeUsage``).
+    the lift, when the jaws carry the objects (``friction.ConeUsage``); and,
+    every CREEP_SAMPLE_S of the transit to the box, the fastest slip of a grip
+    contact inside its cone (creep, ``friction.contact_creep``).
     Installed on a backend after reset; the pick cycle itself is untouched."""
 
     def __init__(self, backend) -> None:
@@ -46,6 +52,8 @@ class PickProbe:
         self.depth_mm: dict[str, float] = {}
         self.cone: dict[str, dict[str, ConeUsage]] = {}
         """'squeeze' and 'lift': pair class -> the most loaded contact's cone usage."""
+        self.creep_m_s: float | None = None
+        """The fastest creep of a grip contact while carried to the box (None: nothing was carried)."""
         cell = backend._cell
         h = backend.h
         self._dof = np.array([h.object_dof[i] for i in h.object_ids])[:, None] + np.arange(3)
@@ -59,29 +67,47 @@ class PickProbe:
                 self.mu_used.update(contact_mu(m, d, self._classes))
                 self.depth_mm = contact_depth_mm(m, d, self._classes)
 
-        def probed_run(phase, traj, gripper=None, watch=None, stop_when=None):
-            if phase == "lift":
-                out = run(phase, traj, gripper, watch=watch, stop_when=stop_when)
-                end_of("lift")
-                return out
-            if phase != "closing":
-                return run(phase, traj, gripper, watch=watch, stop_when=stop_when)
+        def peak_speed(d: mujoco.MjData) -> None:
+            v = d.qvel[self._dof]
+            self.peak = max(self.peak, float(np.sqrt((v * v).sum(axis=1)).max()))
+
+        def creep(d: mujoco.MjData) -> None:
+            if self.cone.get("lift"):  # something is carried
+                self.creep_m_s = max(self.creep_m_s or 0.0, contact_creep(backend.model, d, self._classes))
+
+        def sampled(phase, traj, gripper, watch, stop_when, sample, period_s: float):
+            """``run`` with ``sample`` called every ``period_s`` of simulated time (0: every step),
+            the cell's own recorder (a replay's) still called on its clock."""
             saved = (cell.recorder, cell.record_period_s, cell._next_record)
             next_saved = [cell._next_record]
+            next_own = [0.0]
 
-            def sample(d: mujoco.MjData) -> None:
-                v = d.qvel[self._dof]
-                self.peak = max(self.peak, float(np.sqrt((v * v).sum(axis=1)).max()))
+            def both(d: mujoco.MjData) -> None:
+                if d.time >= next_own[0]:
+                    sample(d)
+                    next_own[0] = d.time + period_s
                 if saved[0] is not None and d.time >= next_saved[0]:
                     saved[0](d)
                     next_saved[0] = d.time + saved[1]
 
-            cell.recorder, cell.record_period_s, cell._next_record = sample, 0.0, 0.0
+            cell.recorder, cell.record_period_s, cell._next_record = both, 0.0, 0.0
             try:
                 return run(phase, traj, gripper, watch=watch, stop_when=stop_when)
             finally:
                 cell.recorder, cell.record_period_s, cell._next_record = saved[0], saved[1], next_saved[0]
-                end_of("squeeze")  # the last closing phase (the grip settle) ends the squeeze
+
+        def probed_run(phase, traj, gripper=None, watch=None, stop_when=None):
+            if phase == "closing":
+                try:
+                    return sampled(phase, traj, gripper, watch, stop_when, peak_speed, 0.0)
+                finally:
+                    end_of("squeeze")  # the last closing phase (the grip settle) ends the squeeze
+            if phase == "transit to the box":
+                return sampled(phase, traj, gripper, watch, stop_when, creep, CREEP_SAMPLE_S)
+            out = run(phase, traj, gripper, watch=watch, stop_when=stop_when)
+            if phase == "lift":
+                end_of("lift")
+            return out
 
         cell.run = probed_run
 
@@ -188,6 +214,7 @@ def run_trial(t: Trial) -> dict:
         "mu_used": probe.mu_used,
         "depth_mm": probe.depth_mm,
         "cone": probe.cone_json(),
+        "creep_mm_s": None if probe.creep_m_s is None else round(1000.0 * probe.creep_m_s, 3),
     }
 
 
@@ -227,7 +254,7 @@ def run_push_trial(t: Trial) -> dict:
     return {
         "config": t.config, "index": t.index, "lifted_whole": moved <= SLID_M, "delivered": 0, "lifted": 0, "left_table": 0,
         "left_table_by_cause": {}, "failure": None if moved <= SLID_M else f"slid {1000 * moved:.0f} mm",
-        "peak_speed_m_s": round(peak, 4), "mu_used": used, "depth_mm": {}, "cone": {},
+        "peak_speed_m_s": round(peak, 4), "mu_used": used, "depth_mm": {}, "cone": {}, "creep_mm_s": None,
     }
 
 
