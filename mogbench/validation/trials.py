@@ -97,6 +97,8 @@ class PickProbe:
                 cell.recorder, cell.record_period_s, cell._next_record = saved[0], saved[1], next_saved[0]
 
         def probed_run(phase, traj, gripper=None, watch=None, stop_when=None):
+            if phase == "transit to the grasp":  # a new pick (the planner section probes a whole episode)
+                self.cone, self.creep_m_s = {}, None
             if phase == "closing":
                 try:
                     return sampled(phase, traj, gripper, watch, stop_when, peak_speed, 0.0)
