@@ -45,8 +45,6 @@ def run(args: argparse.Namespace) -> int:
         from mogbench.backends.mujoco.materials import load_materials, object_material
         from mogbench.validation.bench import row_trial
 
-        if every <= 0:
-            raise ConfigError(f"--every must be positive, got {every}")
         # refuse a bad object set or materials file before anything is simulated
         object_material(args.object_set, load_materials(args.materials) if args.materials else None)
         e = explain_trial(row_trial(args.row, args.trial, args.seed, args.object_set, args.grip_force, args.exact,

@@ -246,18 +246,14 @@ def _depths(results: list[dict]) -> dict[str, dict]:
                 "max": round(max(v), 3)} for k, v in sorted(by.items())}
 
 
-GRIP_PAIRS = ("pad-object", "object-object")
-
-
 def _cone(results: list[dict], ks: list[int]) -> dict:
     """Friction cone usage of the rows' most loaded grip contacts (pad-object and object-object, ``trials.PickProbe``):
     at the end of the squeeze, and at the end of the lift for the rows carried
     whole, split by whether a contact was at the cone's limit, with what
     became of those rows and which friction component took most of the cone."""
-    from .friction import AT_CONE_LIMIT
+    from .friction import AT_CONE_LIMIT, GRIP_PAIRS
 
     def worst(r: dict, phase: str) -> dict | None:
-        # the grip's contacts: prisms squeezed along the table slide on it, as they should
         by = [u for k, u in r.get("cone", {}).get(phase, {}).items() if k in GRIP_PAIRS]
         return max(by, key=lambda u: u["total"]) if by else None
 
@@ -267,19 +263,13 @@ def _cone(results: list[dict], ks: list[int]) -> dict:
     at = [(r, w) for r, w in carried if w["total"] >= AT_CONE_LIMIT]
     below = [(r, w) for r, w in carried if w["total"] < AT_CONE_LIMIT]
     parts = Counter(max(("sliding", "torsional", "rolling"), key=lambda c: w[c]) for _, w in at)
-
-    def whole(group: list) -> dict:
-        n = len(group)
-        d = sum(r["lifted_whole"] for r, _ in group)
-        return {"rows": n, "delivered_whole": d, "fraction": round(d / n, 3) if n else None}
-
     return {
         "limit": AT_CONE_LIMIT,
         "squeezed_rows": len(squeezed),
         "squeeze_at_limit": sum(w["total"] >= AT_CONE_LIMIT for w in squeezed),
         "carried_whole_rows": len(carried),
-        "carried_at_limit": whole(at),
-        "carried_below_limit": whole(below),
+        "carried_at_limit": _delivered([r for r, _ in at]),
+        "carried_below_limit": _delivered([r for r, _ in below]),
         "at_limit_largest_component": dict(sorted(parts.items())),
         "at_limit_sliding_left_p50": round(float(np.median([w["sliding_left"] for _, w in at])), 3) if at else None,
         "creep_while_carried": _creep([r for r, _ in carried]),
@@ -297,16 +287,17 @@ def _creep(carried: list[dict]) -> dict:
     v = [r["creep_mm_s"] for r in carried if r.get("creep_mm_s") is not None]
     fast = [r for r in carried if (r.get("creep_mm_s") or 0.0) > CREEPING_MM_S]
     slow = [r for r in carried if r.get("creep_mm_s") is not None and r["creep_mm_s"] <= CREEPING_MM_S]
-
-    def whole(group: list) -> dict:
-        d = sum(r["lifted_whole"] for r in group)
-        return {"rows": len(group), "delivered_whole": d, "fraction": round(d / len(group), 3) if group else None}
-
     if not v:
         return {"rows": 0}
     return {"rows": len(v), "threshold_mm_s": CREEPING_MM_S,
             **{f"p{q}_mm_s": round(float(np.percentile(v, q)), 3) for q in (50, 90)}, "max_mm_s": round(max(v), 3),
-            "creeping": whole(fast), "not_creeping": whole(slow)}
+            "creeping": _delivered(fast), "not_creeping": _delivered(slow)}
+
+
+def _delivered(rows: list[dict]) -> dict:
+    """How many of these row trials were delivered whole."""
+    d = sum(r["lifted_whole"] for r in rows)
+    return {"rows": len(rows), "delivered_whole": d, "fraction": round(d / len(rows), 3) if rows else None}
 
 
 def _speeds(values: list[float]) -> dict:

@@ -112,6 +112,8 @@ class AttemptWatcher:
     def __init__(self, attempt: int, period_s: float = SAMPLE_PERIOD_S, follow: tuple[int, ...] = ()) -> None:
         """``follow``: objects reported from the start (the plan's group); the
         gripper's contacts, and theirs in turn, add the rest."""
+        if not period_s > 0:
+            raise ConfigError(f"--every must be positive, got {period_s}")
         self.attempt = attempt
         self.period_s = period_s
         self.samples: list[Sample] = []
@@ -302,14 +304,12 @@ def explain(path: str | Path, attempt: int, period_s: float = SAMPLE_PERIOD_S) -
     if doc["spec"]["backend"] != "mujoco":
         raise ConfigError(f"{path}: explain re-simulates an episode; this one ran on the "
                           f"{doc['spec']['backend']!r} backend")
-    if period_s <= 0:
-        raise ConfigError(f"--every must be positive, got {period_s}")
+    group = tuple(int(i) for i in (recorded.get("plan") or {}).get("group") or ())
+    watcher = AttemptWatcher(attempt, period_s, follow=group)  # refuses a bad period before anything runs
     try:
         spec = EpisodeSpec.from_document(doc)
     except (KeyError, TypeError, ValueError) as e:
         raise ResultsError(f"{path}: its spec cannot be read back ({e!r})") from None
-    group = tuple(int(i) for i in (recorded.get("plan") or {}).get("group") or ())
-    watcher = AttemptWatcher(attempt, period_s, follow=group)
     try:
         run_episode(spec, observer=watcher)
     except _Stop:
@@ -341,10 +341,10 @@ def explain_trial(trial, period_s: float = SAMPLE_PERIOD_S) -> Explanation:
         raise ConfigError(f"{trial.config}: a pushed square has no pick cycle to explain")
     rng = np.random.default_rng(trial.seed)
     scene = draw_scene(trial.layout, rng if trial.jitter else None)
+    watcher = AttemptWatcher(0, period_s, follow=tuple(o.id for o in scene.objects))
     table = load_materials(trial.materials) if trial.materials else None
     backend = MujocoBackend(object_set=trial.object_set, grip_force=trial.grip_force, materials_table=table,
                             uncertainty=PAPER_CONTROL_NOISE if trial.control_noise else Uncertainty.none())
-    watcher = AttemptWatcher(0, period_s, follow=tuple(o.id for o in scene.objects))
     try:
         backend.reset(scene, rng)
         watcher.install(backend)

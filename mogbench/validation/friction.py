@@ -104,6 +104,8 @@ nothing about the grip (the lightest prism weighs 0.06 N, the grip 20-235 N)."""
 AT_CONE_LIMIT = 0.98
 """A contact whose cone usage reaches this is at the limit: it slips (slides,
 turns or rolls) under any further load."""
+GRIP_PAIRS = ("pad-object", "object-object")
+"""The pair classes that hold a grasp (a prism squeezed along the table slides on it, as it should)."""
 
 
 @dataclass(frozen=True)
@@ -177,7 +179,7 @@ def contact_slip_speed(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> fl
 
 
 def contact_creep(model: mujoco.MjModel, data: mujoco.MjData, classes: dict[int, str],
-                  pair_classes: tuple[str, ...] = ("pad-object", "object-object"),
+                  pair_classes: tuple[str, ...] = GRIP_PAIRS,
                   min_normal_n: float = MIN_CONE_NORMAL_N) -> float:
     """The fastest slip [m/s] among the contacts of ``pair_classes`` that are
     inside their friction cone (below ``AT_CONE_LIMIT``, carrying at least
