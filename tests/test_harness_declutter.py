@@ -113,6 +113,30 @@ def test_garbage_collection_is_left_as_it_was(enabled):
         gc.enable()
 
 
+def test_planning_is_timed_in_cpu_time_beside_the_wall_clock():
+    """A planner that waits (for the machine, here for a timer) spends wall-clock time but no CPU time."""
+    import time
+
+    from mogbench.harness.metrics import episode_metrics
+    from mogbench.harness.records import strip_measured
+
+    class Waiting(NearestPlanner):
+        def plan(self, state, random_state):
+            time.sleep(0.05)
+            return super().plan(state, random_state)
+
+    _, rec = _run(Waiting(), n=3)
+    _, ref = _run(NearestPlanner(), n=3)
+    for a in rec.attempts:
+        assert a.planning_time_s >= 0.05 and 0.0 <= a.planning_cpu_s < 0.03, (a.planning_time_s, a.planning_cpu_s)
+    doc = rec.to_json()
+    assert doc["attempts"][0]["planning_cpu_s"] == round(rec.attempts[0].planning_cpu_s, 6)
+    m = episode_metrics(doc)
+    assert m.picks_per_hour_cpu > m.picks_per_hour
+    # both are measurements, not part of what the episode did
+    assert strip_measured(doc) == strip_measured(ref.to_json())
+
+
 # --- the steppable episode (harness.declutter.Episode) ---------------------------------------
 
 def test_stepping_an_episode_by_hand_gives_declutters_record():

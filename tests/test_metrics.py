@@ -54,3 +54,16 @@ def test_summarize_covers_every_metric():
     assert s["success_rate"].mean == pytest.approx(51.5)
     assert s["pick_attempts"].mean == pytest.approx(81.5)
     assert s["picks_per_hour"].ci95 == 0.0
+
+
+def test_pph_with_planning_cpu_time_counts_the_cpu_instead_of_the_wall_clock():
+    """A planner that waited for the CPU (wall 2 s, CPU 0.5 s per call) loses PPH on the wall clock only."""
+    attempts = [{**_attempt([k]), "planning_time_s": 2.0, "planning_cpu_s": 0.5} for k in range(4)]
+    m = episode_metrics({"n_objects": 4, "robot_time_s": 40.0, "attempts": attempts})
+    assert m.picks_per_hour == pytest.approx(4 / (48.0 / 3600))
+    assert m.picks_per_hour_cpu == pytest.approx(4 / (42.0 / 3600))
+    assert m.to_json()["picks_per_hour_cpu"] == pytest.approx(m.picks_per_hour_cpu, abs=1e-6)
+    # one attempt without it (a record written before it was measured): not a number made up
+    attempts[2] = _attempt([2])
+    m = episode_metrics({"n_objects": 4, "robot_time_s": 40.0, "attempts": attempts})
+    assert m.picks_per_hour_cpu is None and m.to_json()["picks_per_hour_cpu"] is None

@@ -143,3 +143,25 @@ def test_any_method_or_run_can_be_the_reference():
         distinct([walk, method], ["a", "b"], reference="groups")
     with pytest.raises(ResultsError, match="compare 'nope' with the others"):
         paired_table(runs, reference="nope")
+
+
+def test_pph_with_planning_cpu_time_is_compared_when_every_episode_has_it():
+    from mogbench.harness.paired import CPU_PPH, PAIRED_METRICS, paired_metrics, per_scene
+
+    m = _summary("mognet", {"picks_per_hour": [10, 11, 12], "success_rate": [50, 60, 70], CPU_PPH: [12, 13, 14]},
+                 "MOG-Net")
+    s = _summary("sog", {"picks_per_hour": [5, 6, 7], "success_rate": [50, 61, 69], CPU_PPH: [5, 6, 8]}, "SOG")
+    assert paired_metrics([m, s]) == (*PAIRED_METRICS, CPU_PPH)
+    diffs = paired_table([m, s])
+    assert [d.metric for d in diffs] == ["picks_per_hour", "success_rate", CPU_PPH]
+    assert diffs[2].diffs == (7.0, 7.0, 6.0)
+    md = paired_markdown([m, s])
+    assert "| MOG-Net − SOG | PPH with planning CPU time | 3 | +6.7 |" in md
+    assert "Ordering by PPH with planning CPU time: MOG-Net > SOG" in md
+    # one run without it (an older run): the paper's two metrics only, and asking for it names what is missing
+    old = _summary("sog", {"picks_per_hour": [5, 6, 7], "success_rate": [50, 61, 69], CPU_PPH: [5, None, None]})
+    assert paired_metrics([m, old]) == PAIRED_METRICS
+    assert "planning CPU" not in paired_markdown([m, old])
+    with pytest.raises(ResultsError, match=r"sog: no picks_per_hour_cpu for 2 episode\(s\) \(seed_001, seed_002\); "
+                                           "runs written before 2026-12-18"):
+        per_scene(old, CPU_PPH)

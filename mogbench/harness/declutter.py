@@ -182,9 +182,10 @@ class Episode:
         self._pending = (obs, robot_now, robot_now + self.planning_total)
         return obs
 
-    def attempt(self, plan: PlanLike, planning_time_s: float = 0.0) -> AttemptRecord:
+    def attempt(self, plan: PlanLike, planning_time_s: float = 0.0, planning_cpu_s: float | None = None) -> AttemptRecord:
         """Execute ``plan.grasp`` (nothing when None), update the counters and
-        return the attempt's record; ``planning_time_s`` joins the episode clock."""
+        return the attempt's record; ``planning_time_s`` (wall clock) joins the
+        episode clock, ``planning_cpu_s`` is recorded beside it."""
         if self._pending is None:
             raise RuntimeError("Episode.attempt needs an observe() first")
         obs, robot_now, episode_start = self._pending
@@ -220,6 +221,7 @@ class Episode:
                 perception_time_s=float(obs.perception_time_s),
                 objects_on_table_after=int(self.on_table),
                 cleared_after=len(self.in_box),
+                planning_cpu_s=planning_cpu_s,
             )
         self.attempts.append(record)
         if self.recorder is not None:
@@ -227,11 +229,12 @@ class Episode:
         return record
 
     def step(self, planner: PlannerLike, planner_rng: np.random.Generator) -> AttemptRecord:
-        """Observe, plan (timed on the wall clock) and attempt."""
+        """Observe, plan (timed on the wall clock and in CPU time) and attempt."""
         obs = self.observe()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         plan = planner.plan(obs.state, planner_rng)
-        return self.attempt(plan, time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return self.attempt(plan, wall, cpu)
 
     def record(self) -> EpisodeRecord:
         return EpisodeRecord(

@@ -12,6 +12,16 @@ Per episode, with A the executed pick attempts and P all planner calls:
   that left the table count as not cleared);
 - pick_attempts: |A|.
 An episode with no executed attempt has success rate and grasped per attempt 0.
+
+Beyond the paper, ``picks_per_hour_cpu`` counts the planner's CPU time
+(``time.process_time`` around each call) instead of its wall-clock time.
+Wall-clock planning time grows when other jobs share the machine: on the
+held-out split re-run beside the test suite (2026-12-18), Frictionless MOG's
+planning took 1.06 s per attempt against 0.45 s idle and its PPH fell by 22,
+while its success rate moved by under a point. Its CPU time does not grow so,
+so runs made under different loads compare on it. It is None for records
+that did not measure it, and not one of ``METRICS`` (Table II's columns are
+the paper's).
 """
 
 from __future__ import annotations
@@ -40,9 +50,11 @@ class EpisodeMetrics:
     planning_time_s: float
     cleared_pct: float
     pick_attempts: int
+    picks_per_hour_cpu: float | None = None
+    """Objects in the box per hour of robot time plus planning CPU time; None if an attempt lacks the latter."""
 
     def to_json(self) -> dict:
-        return {k: (v if isinstance(v, int) else round(float(v), 6)) for k, v in asdict(self).items()}
+        return {k: (v if isinstance(v, int) or v is None else round(float(v), 6)) for k, v in asdict(self).items()}
 
 
 def episode_metrics(record: Mapping) -> EpisodeMetrics:
@@ -54,6 +66,8 @@ def episode_metrics(record: Mapping) -> EpisodeMetrics:
     n_in_box = sum(len(a["outcome"]["in_box"]) for a in executed)
     planning = sum(a["planning_time_s"] for a in attempts)
     hours = (record["robot_time_s"] + planning) / 3600.0
+    cpu = [a.get("planning_cpu_s") for a in attempts]
+    cpu_hours = None if None in cpu else (record["robot_time_s"] + sum(cpu)) / 3600.0
     return EpisodeMetrics(
         success_rate=100.0 * successes / n_exec if n_exec else 0.0,
         picks_per_hour=n_in_box / hours if hours > 0 else 0.0,
@@ -61,6 +75,7 @@ def episode_metrics(record: Mapping) -> EpisodeMetrics:
         planning_time_s=planning / len(attempts) if attempts else 0.0,
         cleared_pct=100.0 * n_in_box / record["n_objects"] if record["n_objects"] else 0.0,
         pick_attempts=n_exec,
+        picks_per_hour_cpu=None if cpu_hours is None else (n_in_box / cpu_hours if cpu_hours > 0 else 0.0),
     )
 
 

@@ -22,6 +22,10 @@ import numpy as np
 from mogbench.errors import ResultsError
 
 PAIRED_METRICS = ("picks_per_hour", "success_rate")
+CPU_PPH = "picks_per_hour_cpu"
+"""PPH with the planner's CPU time for its wall-clock time (``metrics``): compared too when every episode has it."""
+METRIC_NAMES = {"picks_per_hour": "PPH", "success_rate": "success rate (points)",
+                CPU_PPH: "PPH with planning CPU time"}
 REFERENCE = "mognet"
 """The paper's method: every other method is compared with it."""
 BOOTSTRAP_RESAMPLES = 10000
@@ -89,8 +93,20 @@ def paired_difference(a: Sequence[float], b: Sequence[float], names: tuple[str, 
                             tuple(float(v) for v in d))
 
 
+def paired_metrics(summaries: Sequence[Mapping]) -> tuple[str, ...]:
+    """PAIRED_METRICS, and CPU_PPH when every episode of every summary measured it (runs from 2026-12-18 on)."""
+    if summaries and all(e.get(CPU_PPH) is not None for s in summaries for e in s["episodes"]):
+        return (*PAIRED_METRICS, CPU_PPH)
+    return PAIRED_METRICS
+
+
 def per_scene(summary: Mapping, metric: str) -> dict[str, float]:
     """scene name -> metric value of one method's summary."""
+    missing = [e["scene"] for e in summary["episodes"] if e.get(metric) is None]
+    if missing:
+        why = "; runs written before 2026-12-18 did not measure the planner's CPU time" if metric == CPU_PPH else ""
+        raise ResultsError(f"{summary['method']}: no {metric} for {len(missing)} episode(s) "
+                           f"({', '.join(missing[:3])}{', ...' if len(missing) > 3 else ''}){why}")
     return {e["scene"]: float(e[metric]) for e in summary["episodes"]}
 
 
@@ -139,11 +155,13 @@ def _check_distinct(summaries: Sequence[Mapping]) -> None:
 
 
 def paired_table(summaries: Sequence[Mapping], reference: str = REFERENCE,
-                 metrics: Sequence[str] = PAIRED_METRICS, seed: int = BOOTSTRAP_SEED) -> list[PairedDifference]:
-    """``reference`` against every other method, for each metric. Each
-    comparison's bootstrap has its own generator from (seed, pair, metric),
-    so adding a method does not change the others' intervals."""
+                 metrics: Sequence[str] | None = None, seed: int = BOOTSTRAP_SEED) -> list[PairedDifference]:
+    """``reference`` against every other method, for each metric (default
+    ``paired_metrics``). Each comparison's bootstrap has its own generator
+    from (seed, pair, metric), so adding a method does not change the
+    others' intervals."""
     _check_distinct(summaries)
+    metrics = paired_metrics(summaries) if metrics is None else metrics
     by = {s["method"]: s for s in summaries}
     if reference not in by:
         raise ResultsError(f"paired statistics compare {reference!r} with the others, but no run of it was given "
@@ -192,19 +210,20 @@ def paired_markdown(summaries: Sequence[Mapping], reference: str = REFERENCE,
     """The README-ready block: the paired differences and the orderings."""
     labels = dict(labels or {s["method"]: s.get("label", s["method"]) for s in summaries})
     lab = lambda m: labels.get(m, m)  # noqa: E731
-    dec = {"picks_per_hour": 1, "success_rate": 1}
+    dec = {"picks_per_hour": 1, "success_rate": 1, CPU_PPH: 1}
     lines = [f"Paired differences, {lab(reference)} minus each method, per scene (95 % CI: paired t; "
              f"percentile bootstrap, {BOOTSTRAP_RESAMPLES} resamples, seeded):", "",
              "| comparison | metric | n | mean difference | paired-t 95 % CI | p (t) | bootstrap 95 % CI | CI excludes 0 |",
              "|---|---|---|---|---|---|---|---|"]
-    names = {"picks_per_hour": "PPH", "success_rate": "success rate (points)"}
-    for p in paired_table(summaries, reference):
+    names = METRIC_NAMES
+    metrics = paired_metrics(summaries)
+    for p in paired_table(summaries, reference, metrics):
         d = dec[p.metric]
         lines.append(f"| {lab(p.a)} − {lab(p.b)} | {names[p.metric]} | {p.n} | {_f(p.mean, d)} | "
                      f"[{_f(p.t_ci[0], d)}, {_f(p.t_ci[1], d)}] | {p.p_value:.3f} | "
                      f"[{_f(p.boot_ci[0], d)}, {_f(p.boot_ci[1], d)}] | {'yes' if p.excludes_zero else 'no'} |")
     lines.append("")
-    for m in PAIRED_METRICS:
+    for m in metrics:
         order, sep = ordering(summaries, m)
         pairs = ", ".join(f"{lab(p.a)} > {lab(p.b)}" for p in sep) or "none"
         lines.append(f"- Ordering by {names[m]}: {' > '.join(lab(o) for o in order)}. "

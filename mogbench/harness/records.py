@@ -25,8 +25,8 @@ TERMINATIONS = (CLEARED, TIME_LIMIT, ATTEMPT_CAP, CONSECUTIVE_FAILURES, NO_GRASP
 # the episode clock and picks per hour) differ from run to run; everything
 # else is a pure function of the episode's specification. Comparisons of runs
 # across executors leave these out.
-MEASURED_FIELDS = frozenset({"planning_time_s", "episode_time_start_s", "episode_time_end_s", "picks_per_hour",
-                             "wall_time_s"})
+MEASURED_FIELDS = frozenset({"planning_time_s", "planning_cpu_s", "episode_time_start_s", "episode_time_end_s",
+                             "picks_per_hour", "picks_per_hour_cpu", "wall_time_s"})
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,10 @@ class AttemptRecord:
     objects_on_table_after: int
     cleared_after: int
     """Objects in the box after this attempt, over the whole episode."""
+    planning_cpu_s: float | None = None
+    """CPU time of this process during the planner call (``time.process_time``): unlike the wall clock, it does
+    not grow when other jobs share the machine. None where it was not measured (records before 2026-12-18, and
+    attempts driven from outside the harness's ``Episode.step``)."""
 
     @property
     def executed(self) -> bool:
@@ -69,6 +73,7 @@ class AttemptRecord:
             "plan": self.plan,
             "grasp": self.grasp,
             "planning_time_s": round(self.planning_time_s, 6),
+            "planning_cpu_s": None if self.planning_cpu_s is None else round(self.planning_cpu_s, 6),
             "outcome": self.outcome,
             "execution_time_s": round(self.execution_time_s, 6),
             "robot_time_start_s": round(self.robot_time_start_s, 6),

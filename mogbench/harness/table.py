@@ -67,11 +67,12 @@ def paired_block(summaries: Sequence[Mapping], reference: str = REFERENCE) -> st
 
 
 def paired_json(summaries: Sequence[Mapping], reference: str = REFERENCE) -> dict:
-    from mogbench.harness.paired import PAIRED_METRICS, ordering, paired_table
+    from mogbench.harness.paired import ordering, paired_metrics, paired_table
 
     ss = _in_table_order(summaries)
-    out: dict = {"paired": [p.to_json() for p in paired_table(ss, reference)], "ordering": {}}
-    for m in PAIRED_METRICS:
+    metrics = paired_metrics(ss)
+    out: dict = {"paired": [p.to_json() for p in paired_table(ss, reference, metrics)], "ordering": {}}
+    for m in metrics:
         order, sep = ordering(ss, m)
         out["ordering"][m] = {"order": order, "separated": [[p.a, p.b] for p in sep]}
     return out

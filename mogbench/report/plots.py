@@ -147,7 +147,8 @@ def paired_plot(diffs: Sequence, path: Path) -> Path:
     plt = _pyplot()
     metrics = list(dict.fromkeys(d.metric for d in diffs))
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 3.8), squeeze=False)
-    titles = {"picks_per_hour": "Picks per hour", "success_rate": "Success rate (points)"}
+    titles = {"picks_per_hour": "Picks per hour", "success_rate": "Success rate (points)",
+              "picks_per_hour_cpu": "Picks per hour, planning CPU time"}
     for ax, metric in zip(axes[0], metrics):
         rows = [d for d in diffs if d.metric == metric]
         for k, d in enumerate(rows):
