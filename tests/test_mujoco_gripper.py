@@ -30,7 +30,7 @@ def lowered_cell(width: float | None, force: float, speed: float = 0.1):
     tm = DEFAULT_TIME_MODEL.__class__(**{**DEFAULT_TIME_MODEL.__dict__, "gripper_close_speed": speed})
     b = MujocoBackend(uncertainty=Uncertainty.none(), grip_force=force, time_model=tm)
     b.reset(Scene((SceneObject(0, v, 0.02, 0.5),)), np.random.default_rng(0))
-    cell = b._cell
+    cell = b.cell
     q0 = cell.ref_q()
     theta = P.choose_theta(q0, 0.0)
     above = P.flange_pose(cell.base_xy, CX, CY, theta, cell.tm.pregrasp_height)

@@ -12,6 +12,7 @@ from mogbench.backends.base import Uncertainty
 from mogbench.backends.mujoco import materials
 from mogbench.backends.mujoco.backend import MujocoBackend
 from mogbench.backends.mujoco.pick import run_pick_cycle
+from mogbench.backends.mujoco.watcher import Periodic, PickWatcher
 from mogbench.errors import ConfigError
 from mogbench.grasp import Grasp
 from mogbench.scene.format import Scene, SceneObject
@@ -60,9 +61,8 @@ def test_each_pair_class_uses_its_own_material_during_a_grasp(object_set):
         for k, v in contacts_by_class(b).items():
             seen[k] |= v
 
-    b._cell.recorder = watch  # called at 15 Hz through the whole cycle
-    b._cell.record_period_s = 0.005
-    run_pick_cycle(b._cell, Grasp(CX, CY, 0.0))
+    b.cell.watch(Periodic(watch, 0.005))  # every 5 ms through the whole cycle
+    assert run_pick_cycle(b.cell, Grasp(CX, CY, 0.0)).abort is None
     want = materials.object_material(object_set)
     for pair_class in materials.PAIR_CLASSES:
         pair = want.pair(pair_class)
@@ -116,18 +116,16 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
                     key = "object-object" if a == k else "pad-object"
                     seen.setdefault(key, set()).add((tuple(np.round(c.solref, 6)), round(float(c.solimp[1]), 6)))
 
-        b._cell.recorder, b._cell.record_period_s = watch, 0.01
         probe_depth = {}
-        run = b._cell.run
 
-        def run_and_measure(phase, traj, gripper=None, watch=None, stop_when=None, b=b, classes=classes, out=probe_depth):
-            r = run(phase, traj, gripper, watch=watch, stop_when=stop_when)
-            if phase == "closing":
-                out.update(contact_depth_mm(b.model, b.data, classes))
-            return r
+        class Squeeze(PickWatcher):
+            def end(self, phase, d, completed, b=b, classes=classes, out=probe_depth):
+                if phase == "closing":
+                    out.update(contact_depth_mm(b.model, d, classes))
 
-        b._cell.run = run_and_measure
-        run_pick_cycle(b._cell, Grasp(CX, CY, 0.0))
+        b.cell.watch(Periodic(watch, 0.01))
+        b.cell.watch(Squeeze())
+        run_pick_cycle(b.cell, Grasp(CX, CY, 0.0))
         depth[name], used[name] = probe_depth, seen
     assert used["default"] == {"object-object": {((0.0025, 1.0), 0.995)}, "pad-object": {((0.0025, 1.0), 0.995)}}
     assert used["soft"] == {"object-object": {((0.005, 1.0), 0.99)}, "pad-object": {((0.004, 1.0), 0.995)}}

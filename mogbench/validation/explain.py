@@ -3,7 +3,7 @@
 The episode is run again from its document: its seeds make it the same
 episode, bit for bit, under the same floating-point kernels (``numerics``),
 and the re-run attempt's outcome is checked against the recorded one before
-anything is reported. Attempt N is watched through the cell's recorder hook,
+anything is reported. Attempt N is watched through a watcher of the pick cycle (``PickWatcher``),
 which reads the simulation and changes nothing: every ``SAMPLE_PERIOD_S`` and
 at the end of each phase of the pick cycle, the objects the jaws touched,
 their height and speed, and for each of their contacts the normal force and
@@ -21,7 +21,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mogbench.backends.mujoco.world import PAD_GEOMS
+from mogbench.backends.mujoco.pick import Cell
+from mogbench.backends.mujoco.watcher import PickWatcher
+from mogbench.backends.mujoco.world import JAW_PADS, PAD_GEOMS
 from mogbench.errors import ConfigError, ResultsError
 
 from .friction import AT_CONE_LIMIT, ConeUsage, cone_usage, contact_slip_speed
@@ -81,7 +83,9 @@ class ObjectSample:
 
     @property
     def held(self) -> bool:
-        return any(c.other.endswith("pad") for c in self.contacts)
+        """Touching a jaw pad; the finger links and housing carry the pad's rubber too, but touching only
+        them is no grip."""
+        return any(c.other in JAW_PADS for c in self.contacts)
 
     def to_json(self) -> dict:
         return {"object": self.object_id, "lift_mm": round(self.lift_mm, 1), "speed_m_s": round(self.speed_m_s, 3),
@@ -106,8 +110,9 @@ class _Stop(Exception):
     """Raised by the watcher once attempt N is recorded: the rest of the episode is not needed."""
 
 
-class AttemptWatcher:
-    """A harness ``Recorder`` that samples attempt ``attempt`` of the episode."""
+class AttemptWatcher(PickWatcher):
+    """A harness ``Recorder`` that samples attempt ``attempt`` of the episode, watching its pick cycle
+    (a ``PickWatcher``) from the observation before it to its outcome."""
 
     def __init__(self, attempt: int, period_s: float = SAMPLE_PERIOD_S, follow: tuple[int, ...] = ()) -> None:
         """``follow``: objects reported from the start (the plan's group); the
@@ -115,14 +120,14 @@ class AttemptWatcher:
         if not period_s > 0:
             raise ConfigError(f"--every must be positive, got {period_s}")
         self.attempt = attempt
-        self.period_s = period_s
+        self.every_s = period_s
         self.samples: list[Sample] = []
         self.record = None
         self._done = 0
         self._touched: list[int] = list(follow)
 
     def on_reset(self, backend, scene) -> None:
-        if getattr(backend, "_cell", None) is None:
+        if not isinstance(getattr(backend, "cell", None), Cell):
             raise ConfigError(f"explain re-simulates an episode; the {backend.name!r} backend cannot be watched")
 
     def on_observe(self, observation, backend) -> None:
@@ -142,32 +147,33 @@ class AttemptWatcher:
     def install(self, backend) -> None:
         """Watch the backend's next pick cycle (until ``uninstall``)."""
         self.backend = backend
-        cell, m, h = backend._cell, backend.model, backend.h
-        self._cell, self._run, self._saved = cell, cell.run, (cell.recorder, cell.record_period_s, cell._next_record)
+        m, h = backend.model, backend.h
         self._t0 = float(backend.data.time)
         self._phase = ""
         self._names = {g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom {g}" for g in range(m.ngeom)}
         self._gripper = h.gripper_geoms
         self._objects = h.object_geom_to_id
-
-        def sample(d: mujoco.MjData) -> None:
-            self._sample(d, at_end=False)
-
-        def watched_run(phase, traj, gripper=None, watch=None, stop_when=None):
-            self._phase = phase
-            try:
-                return self._run(phase, traj, gripper, watch=watch, stop_when=stop_when)
-            finally:
-                self._sample(backend.data, at_end=True)
-
-        cell.recorder, cell.record_period_s, cell._next_record = sample, self.period_s, float(backend.data.time)
-        cell.run = watched_run
+        self._cell = backend.cell
+        self._cell.watch(self)
 
     def uninstall(self) -> None:
         if getattr(self, "_cell", None) is not None:
-            self._cell.run = self._run
-            self._cell.recorder, self._cell.record_period_s, self._cell._next_record = self._saved
+            self._cell.unwatch(self)
             self._cell = None
+
+    # the pick cycle's hooks (PickWatcher), per phase and step; the harness's above are per attempt
+
+    def period_s(self, phase: str) -> float:
+        return self.every_s
+
+    def begin(self, phase: str, data: mujoco.MjData) -> None:
+        self._phase = phase
+
+    def sample(self, phase: str, data: mujoco.MjData) -> None:
+        self._sample(data, at_end=False)
+
+    def end(self, phase: str, data: mujoco.MjData, completed: bool) -> None:
+        self._sample(data, at_end=True)
 
     def _other(self, geom: int) -> str:
         if geom in self._objects:
@@ -198,7 +204,7 @@ class AttemptWatcher:
             for other, points in sorted(by.get(oid, {}).items()):
                 u, geom, i = max(points, key=lambda p: p[0].total)
                 across = off = None
-                if other.endswith("pad"):  # the pad box's local y runs across the pad band, x is its normal
+                if other in JAW_PADS:  # the pad box's local y runs across the pad band, x is its normal
                     rot = d.geom_xmat[geom].reshape(3, 3)
                     across = 1000.0 * float((rot.T @ (d.contact[i].pos - d.geom_xpos[geom]))[1])
                     cos = abs(float(rot[:, 0] @ d.contact[i].frame[:3]))

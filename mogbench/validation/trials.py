@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from mogbench.backends.base import Uncertainty
+from mogbench.backends.mujoco.watcher import PickWatcher
 from mogbench.grasp import Grasp
 from mogbench.scene.format import Scene, SceneObject, check_no_overlaps
 
@@ -34,17 +35,17 @@ CREEP_SAMPLE_S = 0.05
 """How often the probe reads the grip's creep while the arm carries the objects to the box."""
 
 
-class PickProbe:
+class PickProbe(PickWatcher):
     """What the pick cycle's state says beyond its outcome, read without
     changing it: the peak linear speed of any object while the jaws close
-    (every step of the 'closing' phases, through the cell's recorder hook);
-    at the end of the squeeze, the friction MuJoCo used in each pair class and
-    the deepest penetration of each; the friction cone usage of each pair
-    class's most loaded contact at the end of the squeeze and at the end of
-    the lift, when the jaws carry the objects (``friction.ConeUsage``); and,
-    every CREEP_SAMPLE_S of the transit to the box, the fastest slip of a grip
-    contact inside its cone (creep, ``friction.contact_creep``).
-    Installed on a backend after reset; the pick cycle itself is untouched."""
+    (after every step of the 'closing' phases); at the end of the squeeze, the
+    friction MuJoCo used in each pair class and the deepest penetration of
+    each; the friction cone usage of each pair class's most loaded contact at
+    the end of the squeeze and at the end of the lift, when the jaws carry the
+    objects (``friction.ConeUsage``); and, every CREEP_SAMPLE_S of the transit
+    to the box, the fastest slip of a grip contact inside its cone (creep,
+    ``friction.contact_creep``). It watches the backend's cell (a
+    ``PickWatcher``) from construction on, so build it after reset."""
 
     def __init__(self, backend) -> None:
         self.peak = 0.0
@@ -54,64 +55,34 @@ class PickProbe:
         """'squeeze' and 'lift': pair class -> the most loaded contact's cone usage."""
         self.creep_m_s: float | None = None
         """The fastest creep of a grip contact while carried to the box (None: nothing was carried)."""
-        cell = backend._cell
+        self.model = backend.model
         h = backend.h
         self._dof = np.array([h.object_dof[i] for i in h.object_ids])[:, None] + np.arange(3)
         self._classes = geom_classes(backend.model, h.object_geom_to_id)
-        run = cell.run
+        backend.cell.watch(self)
 
-        def end_of(phase: str) -> None:
-            m, d = backend.model, backend.data
-            self.cone[phase] = contact_cone_usage(m, d, self._classes)
-            if phase == "squeeze":
-                self.mu_used.update(contact_mu(m, d, self._classes))
-                self.depth_mm = contact_depth_mm(m, d, self._classes)
+    def period_s(self, phase: str) -> float | None:
+        return {"closing": 0.0, "transit to the box": CREEP_SAMPLE_S}.get(phase)
 
-        def peak_speed(d: mujoco.MjData) -> None:
-            v = d.qvel[self._dof]
+    def begin(self, phase: str, data: mujoco.MjData) -> None:
+        if phase == "transit to the grasp":  # a new pick (the planner section probes a whole episode)
+            self.cone, self.creep_m_s = {}, None
+
+    def sample(self, phase: str, data: mujoco.MjData) -> None:
+        if phase == "closing":
+            v = data.qvel[self._dof]
             self.peak = max(self.peak, float(np.sqrt((v * v).sum(axis=1)).max()))
+        elif self.cone.get("lift"):  # the carry: creep, if something is carried
+            self.creep_m_s = max(self.creep_m_s or 0.0, contact_creep(self.model, data, self._classes))
 
-        def creep(d: mujoco.MjData) -> None:
-            if self.cone.get("lift"):  # something is carried
-                self.creep_m_s = max(self.creep_m_s or 0.0, contact_creep(backend.model, d, self._classes))
-
-        def sampled(phase, traj, gripper, watch, stop_when, sample, period_s: float):
-            """``run`` with ``sample`` called every ``period_s`` of simulated time (0: every step),
-            the cell's own recorder (a replay's) still called on its clock."""
-            saved = (cell.recorder, cell.record_period_s, cell._next_record)
-            next_saved = [cell._next_record]
-            next_own = [0.0]
-
-            def both(d: mujoco.MjData) -> None:
-                if d.time >= next_own[0]:
-                    sample(d)
-                    next_own[0] = d.time + period_s
-                if saved[0] is not None and d.time >= next_saved[0]:
-                    saved[0](d)
-                    next_saved[0] = d.time + saved[1]
-
-            cell.recorder, cell.record_period_s, cell._next_record = both, 0.0, 0.0
-            try:
-                return run(phase, traj, gripper, watch=watch, stop_when=stop_when)
-            finally:
-                cell.recorder, cell.record_period_s, cell._next_record = saved[0], saved[1], next_saved[0]
-
-        def probed_run(phase, traj, gripper=None, watch=None, stop_when=None):
-            if phase == "transit to the grasp":  # a new pick (the planner section probes a whole episode)
-                self.cone, self.creep_m_s = {}, None
-            if phase == "closing":
-                try:
-                    return sampled(phase, traj, gripper, watch, stop_when, peak_speed, 0.0)
-                finally:
-                    end_of("squeeze")  # the last closing phase (the grip settle) ends the squeeze
-            if phase == "transit to the box":
-                return sampled(phase, traj, gripper, watch, stop_when, creep, CREEP_SAMPLE_S)
-            out = run(phase, traj, gripper, watch=watch, stop_when=stop_when)
-            if phase == "lift":
-                end_of("lift")
-            return out
-
-        cell.run = probed_run
+    def end(self, phase: str, data: mujoco.MjData, completed: bool) -> None:
+        # the last closing phase (the grip settle) ends the squeeze; a lift counts only if it was completed
+        if phase == "closing" or (phase == "lift" and completed):
+            at = "squeeze" if phase == "closing" else "lift"
+            self.cone[at] = contact_cone_usage(self.model, data, self._classes)
+            if at == "squeeze":
+                self.mu_used.update(contact_mu(self.model, data, self._classes))
+                self.depth_mm = contact_depth_mm(self.model, data, self._classes)
 
     def cone_json(self) -> dict[str, dict[str, dict[str, float]]]:
         return {phase: {k: u.to_json() for k, u in sorted(by.items())} for phase, by in self.cone.items()}

@@ -24,6 +24,7 @@ from .kinematics import IKError
 from .outcome import TABLE_AREA, ObjectPlacement, classify, in_box, on_table, reachable_area
 from .gripper_control import GripperRequest
 from .pick import Cell, PhaseCost, run_pick_cycle
+from .watcher import Periodic
 from .timing import DEFAULT_TIME_MODEL, TimeModel
 from .world import ARM_LINKS, FLOOR_Z, PAD_GEOMS, STORE_PITCH, STORE_XY, build_world, render_overhead
 
@@ -77,8 +78,8 @@ class MujocoBackend:
         self.scene, self.model, self.data, self.h = scene, model, data, handles
         self._area = reachable_area(scene.workspace)
         self._rng = random_state
-        self._cell = Cell(model, data, handles, ROBOT_BASE_XY, self.time_model, self.grip_force, self._record_sample)
-        self._cell.record_period_s = 1.0 / RECORD_HZ
+        self._cell = Cell(model, data, handles, ROBOT_BASE_XY, self.time_model, self.grip_force,
+                          (Periodic(self._record_sample, 1.0 / RECORD_HZ),))
         try:
             self._cell.place_arm(self._cell.home_q())
         except IKError as e:
@@ -205,6 +206,12 @@ class MujocoBackend:
         self.model = self.data = None  # type: ignore[assignment]
 
     # --- beyond the protocol: state, replay -------------------------------------------------
+
+    @property
+    def cell(self) -> Cell:
+        """The current episode's pick cycle driver (a new one at every reset), for
+        ``Cell.watch``: the validation suite's probes and ``mogbench explain`` watch it."""
+        return self._require()
 
     def true_state(self) -> State:
         """The objects on the table top as they are, outlines from their poses

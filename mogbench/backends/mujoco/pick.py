@@ -26,6 +26,7 @@ from .gripper_control import GripperController, GripperRequest, ObjectStatus
 from .kinematics import IKError, Pose, forward_kinematics, solve_ik, top_down_rotation
 from .timing import TimeModel
 from .trajectory import TRANSIT_SPACING, JointTrajectory, hold, move_linear
+from .watcher import PickWatcher
 from .world import BOX_CENTRE, FLOOR_Z, GRASP_TIMESTEP, WorldHandles
 
 PAD_BOTTOM_OFFSET = 0.16
@@ -111,15 +112,15 @@ class Cell:
         base_xy: tuple[float, float],
         time_model: TimeModel,
         grip_force: float,
-        recorder: Callable[[mujoco.MjData], None] | None = None,
-        record_period_s: float = 1 / 15,
+        watchers: tuple[PickWatcher, ...] = (),
     ) -> None:
         self.model, self.data, self.h = model, data, handles
         self.base_xy = base_xy
         self.tm = time_model
-        self.recorder = recorder
-        self.record_period_s = record_period_s
-        self._next_record = 0.0
+        self.watchers: list[PickWatcher] = list(watchers)
+        """Told of every phase and sampled on their own clocks (``watcher.py``); they only read."""
+        self._due: dict[PickWatcher, float] = {}
+        """Each watcher's next sample time (simulated), carried from phase to phase."""
         self.set_grip_force(grip_force)
         self._finger_dof = np.array(
             [model.jnt_dofadr[model.joint(j).id] for j in ("left_finger", "right_finger")]
@@ -134,6 +135,25 @@ class Cell:
         self._obj_lin_dof = self.obj_dof[:, None] + np.arange(3) if len(self.obj_dof) else np.zeros((0, 3), int)
         self._obj_vel_idx = self.obj_dof[:, None] + np.arange(6) if len(self.obj_dof) else np.zeros((0, 6), int)
         self._obj_pos_idx = self.obj_qpos[:, None] + np.arange(3) if len(self.obj_qpos) else np.zeros((0, 3), int)
+
+    @contextlib.contextmanager
+    def watching(self, watcher: PickWatcher) -> Iterator[PickWatcher]:
+        """Watch the enclosed picks with ``watcher`` (see ``watch``)."""
+        self.watch(watcher)
+        try:
+            yield watcher
+        finally:
+            self.unwatch(watcher)
+
+    def watch(self, watcher: PickWatcher) -> None:
+        """Add a watcher from the next phase on; its clock starts due."""
+        if watcher not in self.watchers:
+            self.watchers.append(watcher)
+
+    def unwatch(self, watcher: PickWatcher) -> None:
+        if watcher in self.watchers:
+            self.watchers.remove(watcher)
+        self._due.pop(watcher, None)
 
     @contextlib.contextmanager
     def timestep(self, dt: float) -> Iterator[float]:
@@ -237,7 +257,8 @@ class Cell:
         """Servo along ``traj``; ``gripper``, if given, is sent first (else the
         current request stands). The gripper's controller runs every step.
         Every CHECK_EVERY steps the state is checked; ``watch`` may return a
-        reason to abort, ``stop_when`` ends the phase early (successfully)."""
+        reason to abort, ``stop_when`` ends the phase early (successfully).
+        The cell's watchers are told of the phase and sampled as they ask."""
         m, d, h = self.model, self.data, self.h
         if gripper is not None:
             self.command_gripper(gripper)
@@ -253,11 +274,16 @@ class Cell:
         qpos, qvel = d.qpos, d.qvel
         dt = m.opt.timestep
         track = self.track_speed
-        record = self.recorder
+        watchers = tuple(self.watchers)
+        for w in watchers:
+            w.begin(phase, d)
+        # [next sample time, period, watcher] for those sampled in this phase
+        due = [[self._due.get(w, 0.0), p, w] for w in watchers if (p := w.period_s(phase)) is not None]
         check_every = max(1, round(CHECK_S / m.opt.timestep))
         sanity_every = max(1, round(SANITY_S / m.opt.timestep))
         step_timer = d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
         cpu0, time0, steps0 = time.process_time(), d.time, step_timer.number
+        completed = False
         try:
             for k in range(n):
                 ctrl[k, g_act] = actuate(float(qpos[q0] + qpos[q1]), float(qvel[v0] + qvel[v1]), dt)
@@ -265,9 +291,12 @@ class Cell:
                 mujoco.mj_step(m, d)
                 if track:
                     self._track_peak_speed()
-                if record is not None and d.time >= self._next_record:
-                    record(d)
-                    self._next_record = d.time + self.record_period_s
+                if due:
+                    t = d.time
+                    for s in due:
+                        if t >= s[0]:
+                            s[2].sample(phase, d)
+                            s[0] = t + s[1]
                 if k % sanity_every == sanity_every - 1 or k == n - 1:
                     self._check_sane(phase)
                 if k % check_every == check_every - 1 or k == n - 1:
@@ -277,9 +306,14 @@ class Cell:
                             raise PickAborted(reason, "blocked")
                     if stop_when is not None and stop_when():
                         break
+            completed = True
         finally:
             self.phase_costs.setdefault(phase, PhaseCost()).add(
                 time.process_time() - cpu0, step_timer.number - steps0, d.time - time0)
+            for s in due:
+                self._due[s[2]] = s[0]
+            for w in watchers:
+                w.end(phase, d, completed)
 
     def _track_peak_speed(self) -> None:
         if len(self.obj_dof):

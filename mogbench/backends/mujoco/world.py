@@ -320,7 +320,9 @@ class WorldHandles:
     camera: int
 
 
-PAD_GEOMS = ("left_pad", "right_pad", "left_finger_link", "right_finger_link", "housing")
+JAW_PADS = ("left_pad", "right_pad")
+"""The two pads that face each other across the jaws: what holds a grasp."""
+PAD_GEOMS = (*JAW_PADS, "left_finger_link", "right_finger_link", "housing")
 """Gripper geoms that objects can touch: all carry the pads' rubber (the
 links and housing are only reached by a prism already out of place)."""
 
