@@ -13,6 +13,7 @@ from mogbench.backends.mujoco import materials
 from mogbench.backends.mujoco.backend import MujocoBackend
 from mogbench.backends.mujoco.pick import run_pick_cycle
 from mogbench.backends.mujoco.watcher import Periodic, PickWatcher
+from mogbench.backends.mujoco.world import PAD_EDGE_GEOMS, present
 from mogbench.errors import ConfigError
 from mogbench.grasp import Grasp
 from mogbench.scene.format import Scene, SceneObject
@@ -29,7 +30,7 @@ def square(oid, cx, side=0.03, mass=0.012):
 def contacts_by_class(b: MujocoBackend) -> dict[str, set[tuple]]:
     """(friction triple, condim) of every active contact, by pair class."""
     m, d, h = b.model, b.data, b.h
-    pads = {m.geom(n).id for n in ("left_pad", "right_pad")}
+    pads = {m.geom(n).id for n in ("left_pad", "right_pad")} | set(present(m, PAD_EDGE_GEOMS))
     table = {m.geom("table_top").id}
     out: dict[str, set[tuple]] = {"object-object": set(), "pad-object": set(), "object-table": set()}
     for i in range(d.ncon):
@@ -50,10 +51,14 @@ def contacts_by_class(b: MujocoBackend) -> dict[str, set[tuple]]:
     return out
 
 
-@pytest.mark.parametrize("object_set", ["frictional", "low-friction"])
-def test_each_pair_class_uses_its_own_material_during_a_grasp(object_set):
+@pytest.mark.parametrize("object_set,pad_edge_radius_m", [("frictional", 0.0), ("low-friction", 0.0),
+                                                          ("frictional", 0.002)])
+def test_each_pair_class_uses_its_own_material_during_a_grasp(object_set, pad_edge_radius_m):
+    from dataclasses import replace
+
     scene = Scene((square(0, CX - 0.015), square(1, CX + 0.015)))
-    b = MujocoBackend(object_set=object_set, uncertainty=Uncertainty.none())
+    cell = replace(materials.DEFAULT_CELL_MATERIALS, pad_edge_radius_m=pad_edge_radius_m)
+    b = MujocoBackend(object_set=object_set, uncertainty=Uncertainty.none(), materials_table=cell)
     b.reset(scene, np.random.default_rng(0))
     seen: dict[str, set[tuple]] = {k: set() for k in materials.PAIR_CLASSES}
 
@@ -147,6 +152,10 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
         ({"low-friction": {"object-object": {"contact_dmax": 1.0}}}, "low-friction.object-object.contact_dmax"),
         ({"gripper": {"drive_inertia_kg": 0.0}}, "gripper.drive_inertia_kg"),
         ({"gripper": {"stiffness": 1.0}}, "gripper: expected a table with drive_inertia_kg"),
+        ({"gripper": {"pad_edge_radius_m": 0.006}}, "gripper.pad_edge_radius_m: 0.006 is outside 0-0.005"),
+        ({"gripper": {"pad_edge_radius_m": -0.001}}, "gripper.pad_edge_radius_m"),
+        ({"gripper": {"pad_edge_radius_m": math.nan}}, "gripper.pad_edge_radius_m"),
+        ({"gripper": {"pad_edge_radius_m": "1 mm"}}, "gripper.pad_edge_radius_m: expected a number"),
         ({"solver": {"noslip_iterations": 2.5}}, "solver.noslip_iterations"),
         ({"solver": {"noslip_iterations": -1}}, "solver.noslip_iterations"),
         ({"solver": {"iterations": 10}}, "solver: expected a table with noslip_iterations"),
@@ -155,6 +164,29 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
 def test_bad_materials_are_refused_naming_the_field(doc, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.").replace("(", r"\(")):
         materials.with_overrides(doc)
+
+
+def test_a_pad_edge_radius_is_its_own_cell_and_square_edges_are_the_cell_as_before(tmp_path):
+    from dataclasses import replace
+
+    f = tmp_path / "rounded.toml"
+    f.write_text('[materials.gripper]\npad_edge_radius_m = 0.0015\nsource = "radius gauge, 2026-12-18"\n')
+    cell = materials.load_materials(f)
+    assert cell.pad_edge_radius_m == 0.0015 and cell.drive_inertia_kg == materials.DRIVE_INERTIA_KG
+    # the digest names the cell: a rounded one is another cell; a radius of 0 is the default's digest unchanged,
+    # so results written before the radius could be set are still this cell's
+    square_edges = replace(materials.DEFAULT_CELL_MATERIALS, pad_edge_radius_m=0.0)
+    assert materials.cell_digest(square_edges) == materials.cell_digest()
+    assert materials.cell_digest(cell) != materials.cell_digest()
+    b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=cell)
+    b.reset(Scene((square(0, CX - 0.015), square(1, CX + 0.015))), np.random.default_rng(0))
+    assert b.model.geom("left_pad_edge_0").size[0] == pytest.approx(0.0015)
+    # the edges carry the pads' material, and the pad-object friction study reaches them too
+    for g in ("left_pad_edge_0", "right_pad_edge_1"):
+        assert b.model.geom(g).priority[0] == b.model.geom("left_pad").priority[0]
+        assert list(b.model.geom(g).friction) == list(b.model.geom("left_pad").friction)
+    b.set_pair_friction("pad-object", 0.7)
+    assert b.model.geom("right_pad_edge_1").friction[0] == pytest.approx(0.7)
 
 
 def test_a_materials_file_that_is_not_toml_is_refused(tmp_path):

@@ -122,3 +122,40 @@ def test_render_overhead_shows_the_objects(scene, world):
     assert np.ptp(px) > 0.3  # saturated
     corner = img[5, 5].astype(float) / 255
     assert np.ptp(corner) < 0.05 and corner.mean() > 0.5
+
+
+@pytest.mark.parametrize("radius", [0.0, 0.0015, 0.004])
+def test_rounded_pad_edges_keep_the_pad_and_round_only_its_sides(radius):
+    """Rays cast at the left pad's face across the band: flat to within r of each side, then the arc of radius
+    r (receding by r - sqrt(r^2 - (|y| - (11 mm - r))^2)), and nothing beyond the 22 mm band."""
+    from mogbench.backends.mujoco.world import PAD_EDGE_GEOMS, present
+    from mogbench.scene.format import Scene, SceneObject
+
+    square = SceneObject(0, np.array([[0.3, 0.3], [0.33, 0.3], [0.33, 0.33], [0.3, 0.33]]), 0.02, 0.01)
+    model, h = build_world(Scene((square,)), "frictional", pad_edge_radius_m=radius)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    edges = present(model, PAD_EDGE_GEOMS)
+    assert len(edges) == (4 if radius else 0) and set(edges) <= h.gripper_geoms
+    pad = model.geom("left_pad").id
+    rot, centre = data.geom_xmat[pad].reshape(3, 3), data.geom_xpos[pad]
+    face = centre + rot[:, 0] * 0.006  # the left pad's face, facing the jaws' centre along its local +x
+    parts = [pad] + [g for g in edges if model.geom(g).name.startswith("left_pad")]
+
+    def ray(start):
+        hits = [mujoco.mju_rayGeom(data.geom_xpos[g], data.geom_xmat[g], model.geom_size[g], start, -rot[:, 0],
+                                  int(model.geom_type[g])) for g in parts]
+        return min((d for d in hits if d >= 0), default=-1.0)
+
+    for y in (0.0, 0.005, 0.0109 - radius, 0.0105, -0.0108, 0.0109):
+        inset = abs(y) - (0.011 - radius)
+        want = 0.01 + (radius - np.sqrt(radius**2 - inset**2) if inset > 0 else 0.0)
+        assert ray(face + rot[:, 0] * 0.01 + rot[:, 1] * y) == pytest.approx(want, abs=2e-6), (radius, y)
+    assert ray(face + rot[:, 0] * 0.01 + rot[:, 1] * 0.0111) == -1  # just beyond the band's side: no pad
+
+
+def test_a_rounded_edge_belongs_to_its_pad():
+    from mogbench.backends.mujoco.world import PAD_EDGE_GEOMS, pad_of
+
+    assert [pad_of(n) for n in PAD_EDGE_GEOMS] == ["left_pad", "left_pad", "right_pad", "right_pad"]
+    assert pad_of("right_pad") == "right_pad" and pad_of("housing") == "housing" and pad_of("table_top") == "table_top"

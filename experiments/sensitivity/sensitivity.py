@@ -63,10 +63,13 @@ FACTORS = (0.5, 2.0)
 SOFT_CONTACT_CELL = "experiments/cells/soft-contacts.toml"
 COMBINED = {
     "soft-contact cell (5 ms, dmax 0.99, noslip 10)": SOFT_CONTACT_CELL,
+    "pad edges rounded 1 mm": "experiments/cells/pad-edges-1mm.toml",
+    "pad edges rounded 2 mm": "experiments/cells/pad-edges-2mm.toml",
 }
-"""Beyond half and double: the cell before 2026-12-15 (contacts twice as soft,
-an unconverged noslip pass; docs/mujoco.md, "Why the default changed"), read
-from its materials file."""
+"""Beyond half and double, read from their materials files: the cell before
+2026-12-15 (contacts twice as soft, an unconverged noslip pass; docs/mujoco.md,
+"Why the default changed"), and the pads' vertical edges rounded instead of
+square (a radius of 0 has no half or double; docs/mujoco.md, "The pads' edges")."""
 
 
 def toml_of(doc: dict) -> str:

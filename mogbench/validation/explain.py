@@ -23,7 +23,7 @@ import numpy as np
 
 from mogbench.backends.mujoco.pick import Cell
 from mogbench.backends.mujoco.watcher import PickWatcher
-from mogbench.backends.mujoco.world import JAW_PADS, PAD_GEOMS
+from mogbench.backends.mujoco.world import JAW_PADS, PAD_GEOMS, pad_of
 from mogbench.errors import ConfigError, ResultsError
 
 from .friction import AT_CONE_LIMIT, ConeUsage, cone_usage, contact_slip_speed
@@ -153,6 +153,7 @@ class AttemptWatcher(PickWatcher):
         self._names = {g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom {g}" for g in range(m.ngeom)}
         self._gripper = h.gripper_geoms
         self._objects = h.object_geom_to_id
+        self._pad_box = {pad: m.geom(pad).id for pad in JAW_PADS}
         self._cell = backend.cell
         self._cell.watch(self)
 
@@ -178,7 +179,7 @@ class AttemptWatcher(PickWatcher):
     def _other(self, geom: int) -> str:
         if geom in self._objects:
             return f"object {self._objects[geom]}"
-        name = self._names[geom]
+        name = pad_of(self._names[geom])  # a rounded pad's edge is part of its pad
         return "table" if name == "table_top" else name
 
     def _sample(self, d: mujoco.MjData, at_end: bool) -> None:
@@ -205,8 +206,9 @@ class AttemptWatcher(PickWatcher):
                 u, geom, i = max(points, key=lambda p: p[0].total)
                 across = off = None
                 if other in JAW_PADS:  # the pad box's local y runs across the pad band, x is its normal
-                    rot = d.geom_xmat[geom].reshape(3, 3)
-                    across = 1000.0 * float((rot.T @ (d.contact[i].pos - d.geom_xpos[geom]))[1])
+                    box = self._pad_box[other]
+                    rot = d.geom_xmat[box].reshape(3, 3)
+                    across = 1000.0 * float((rot.T @ (d.contact[i].pos - d.geom_xpos[box]))[1])
                     cos = abs(float(rot[:, 0] @ d.contact[i].frame[:3]))
                     off = float(np.degrees(np.arccos(min(1.0, cos))))
                 contacts.append(ContactSummary(other, sum(p[0].normal_n for p in points), u, across, off,

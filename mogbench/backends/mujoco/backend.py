@@ -26,7 +26,8 @@ from .gripper_control import GripperRequest
 from .pick import Cell, PhaseCost, run_pick_cycle
 from .watcher import Periodic
 from .timing import DEFAULT_TIME_MODEL, TimeModel
-from .world import ARM_LINKS, FLOOR_Z, PAD_GEOMS, STORE_PITCH, STORE_XY, build_world, render_overhead
+from .world import (ARM_LINKS, FLOOR_Z, PAD_EDGE_GEOMS, PAD_GEOMS, STORE_PITCH, STORE_XY, build_world, present,
+                    render_overhead)
 
 RECORD_HZ = 15.0
 
@@ -53,6 +54,7 @@ class MujocoBackend:
         cell = materials_table or materials.DEFAULT_CELL_MATERIALS
         self.drive_inertia_kg = cell.drive_inertia_kg
         self.noslip_iterations = cell.noslip_iterations
+        self.pad_edge_radius_m = cell.pad_edge_radius_m
         # Refuse a gripper setting outside the 2F-85's ranges before anything is simulated.
         for speed in (time_model.gripper_close_speed, time_model.gripper_open_speed):
             GripperRequest.make(0.0, speed, grip_force)
@@ -73,7 +75,8 @@ class MujocoBackend:
 
     def reset(self, scene: Scene, random_state: np.random.Generator) -> None:
         model, handles = build_world(scene, self.material, drive_inertia_kg=self.drive_inertia_kg,
-                                     noslip_iterations=self.noslip_iterations)
+                                     noslip_iterations=self.noslip_iterations,
+                                     pad_edge_radius_m=self.pad_edge_radius_m)
         data = mujoco.MjData(model)
         self.scene, self.model, self.data, self.h = scene, model, data, handles
         self._area = reachable_area(scene.workspace)
@@ -257,7 +260,7 @@ class MujocoBackend:
         if pair_class == "object-object":
             geoms = list(self.h.object_geom_to_id)
         elif pair_class == "pad-object":
-            geoms = [m.geom(n).id for n in PAD_GEOMS]
+            geoms = present(m, (*PAD_GEOMS, *PAD_EDGE_GEOMS))
         elif pair_class == "object-table":
             geoms = [g for g in range(m.ngeom) if m.geom(g).name in ("table_top", "floor")
                      or m.geom(g).name.startswith("box_")]

@@ -197,6 +197,17 @@ exact 7-gon row turns 0.5 deg and is delivered), and the pass stops early at
 MuJoCo's noslip_tolerance when it converges sooner."""
 NOSLIP_RANGE = (0, 1000)
 
+PAD_EDGE_RADIUS_M = 0.0
+"""Radius of the pads' vertical edges, at the sides of the 22 mm band [m]
+([materials.gripper] pad_edge_radius_m; docs/mujoco.md, "The pads' edges").
+0 is the square edge of the modelled pad box, the cell as it was built: no
+source gives the 2F-85 pad's edge radius, and the cell does not guess one. A
+lab measures its own pads' with a radius gauge (or a profile photographed
+beside a scale) across the band's side edge, and sets it here; ``bench
+holds`` and a run with the file show what it changes."""
+PAD_EDGE_RADIUS_RANGE_M = (0.0, 0.005)
+"""Up to 5 mm: within the pad's 6 mm half-thickness and 11 mm half-width."""
+
 MU_RANGE = (0.001, 5.0)
 """Friction coefficients outside this are not a material (a mu of 5 is already tacky rubber)."""
 PATCH_RANGE_M = (0.0, 0.005)
@@ -211,6 +222,7 @@ class CellMaterials:
     sets: Mapping[str, ObjectSetMaterials]
     drive_inertia_kg: float = DRIVE_INERTIA_KG
     noslip_iterations: int = NOSLIP_ITERATIONS
+    pad_edge_radius_m: float = PAD_EDGE_RADIUS_M
 
 
 DEFAULT_CELL_MATERIALS = CellMaterials(DEFAULT_MATERIALS)
@@ -230,13 +242,14 @@ def object_material(object_set: str, cell: CellMaterials | None = None) -> Objec
 def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
     """The default materials with the values of a materials document replaced:
     ``{set: {pair-class: {mu: .., edge_patch_m: .., source: ..}}, gripper:
-    {drive_inertia_kg: ..}, solver: {noslip_iterations: ..}}``. Every key is checked; a bad one is a
+    {drive_inertia_kg: .., pad_edge_radius_m: ..}, solver: {noslip_iterations: ..}}``. Every key is checked; a bad one is a
     ConfigError naming ``where`` and the field."""
     if not isinstance(doc, Mapping):
         raise ConfigError(f"{where}: expected a table of object sets, got {type(doc).__name__}")
     out = dict(DEFAULT_MATERIALS)
     inertia = DRIVE_INERTIA_KG
     noslip = NOSLIP_ITERATIONS
+    edge_radius = PAD_EDGE_RADIUS_M
     for set_name, pairs in doc.items():
         if set_name == "solver":
             if not isinstance(pairs, Mapping) or set(pairs) - {"noslip_iterations", "source"}:
@@ -249,10 +262,14 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
                 noslip = v
             continue
         if set_name == "gripper":
-            if not isinstance(pairs, Mapping) or set(pairs) - {"drive_inertia_kg", "source"}:
-                raise ConfigError(f"{where}.gripper: expected a table with drive_inertia_kg (and source)")
+            if not isinstance(pairs, Mapping) or set(pairs) - {"drive_inertia_kg", "pad_edge_radius_m", "source"}:
+                raise ConfigError(f"{where}.gripper: expected a table with drive_inertia_kg, pad_edge_radius_m "
+                                  "(and source)")
             if "drive_inertia_kg" in pairs:
                 inertia = _number(f"{where}.gripper.drive_inertia_kg", pairs["drive_inertia_kg"], DRIVE_INERTIA_RANGE_KG)
+            if "pad_edge_radius_m" in pairs:
+                edge_radius = _number(f"{where}.gripper.pad_edge_radius_m", pairs["pad_edge_radius_m"],
+                                      PAD_EDGE_RADIUS_RANGE_M)
             continue
         if set_name not in DEFAULT_MATERIALS:
             raise ConfigError(
@@ -287,19 +304,21 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
                         f"{f}: unknown field; choose mu, edge_patch_m, contact_timeconst_s, contact_dmax or source")
             current = replace(current, **{field_name: pair})
         out[set_name] = current
-    return CellMaterials(out, inertia, noslip)
+    return CellMaterials(out, inertia, noslip, edge_radius)
 
 
 def cell_digest(cell: CellMaterials | None = None) -> str:
     """A fingerprint of every number the materials put into the compiled cell
     (each pair's friction, edge patch, solref and solimp per object set, the
-    drive's inertia, the noslip iterations; not the sources' prose). It is part
+    drive's inertia, the noslip iterations, a pad edge radius; not the sources' prose). It is part
     of each simulated episode's identity, so results of one cell are never
     resumed into, or taken for, another's: the default cell changed on
     2026-12-15, and a results directory written before then is refused."""
     cell = cell or DEFAULT_CELL_MATERIALS
     numbers: dict[str, object] = {"drive_inertia_kg": cell.drive_inertia_kg,
                                   "noslip_iterations": cell.noslip_iterations}
+    if cell.pad_edge_radius_m:  # square pad edges are the cell as it was before the radius could be set
+        numbers["pad_edge_radius_m"] = cell.pad_edge_radius_m
     for name in sorted(cell.sets):
         for pair_class in PAIR_CLASSES:
             pair = cell.sets[name].pair(pair_class)

@@ -284,9 +284,11 @@ def _check_gripper_matches_spec(model: mujoco.MjModel) -> None:
     """The MJCF pads must be the pads of ``mogbench.gripper``."""
     g = ROBOTIQ_2F85
     pad = model.geom("left_pad")
+    edge = present(model, PAD_EDGE_GEOMS[:1])
+    radius = float(model.geom_size[edge[0], 0]) if edge else 0.0  # rounded edges: the box is narrower by it
     jr = model.jnt_range[model.joint("left_finger").id]
     checks = {
-        "pad_width": (2 * pad.size[1], g.pad_width),
+        "pad_width": (2 * (pad.size[1] + radius), g.pad_width),
         "pad_height": (2 * pad.size[2], g.pad_height),
         "max_opening": (2 * (abs(pad.pos[0]) - pad.size[0]), g.max_opening),
         "finger travel": (2 * jr[1], g.max_opening),
@@ -322,9 +324,45 @@ class WorldHandles:
 
 JAW_PADS = ("left_pad", "right_pad")
 """The two pads that face each other across the jaws: what holds a grasp."""
+PAD_EDGE_GEOMS = tuple(f"{pad}_edge_{k}" for pad in JAW_PADS for k in (0, 1))
+"""With rounded pad edges (``materials.CellMaterials.pad_edge_radius_m`` > 0), each pad's two vertical edges:
+cylinders of that radius beside a box narrowed by it. A contact on one is a contact on its pad (``pad_of``)."""
 PAD_GEOMS = (*JAW_PADS, "left_finger_link", "right_finger_link", "housing")
 """Gripper geoms that objects can touch: all carry the pads' rubber (the
 links and housing are only reached by a prism already out of place)."""
+
+
+def pad_of(name: str) -> str:
+    """The jaw pad a pad part belongs to ('left_pad_edge_1' -> 'left_pad'); any other name unchanged."""
+    return next((pad for pad in JAW_PADS if name.startswith(pad)), name)
+
+
+def present(model: mujoco.MjModel, names: Sequence[str]) -> list[int]:
+    """The ids of those of ``names`` that the compiled model has."""
+    return [g for n in names if (g := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n)) >= 0]
+
+
+def round_pad_edges(spec: mujoco.MjSpec, radius_m: float, pair: materials.PairMaterial) -> None:
+    """Give each pad's two vertical edges (those at the band's sides, parallel to the pad's height) the radius
+    ``radius_m``: the box loses ``radius_m`` of half-width and a cylinder of that radius, flush with the pad's
+    face, takes each edge's place. The pad keeps its 22 mm width and face; what changes is where a prism face
+    inclined to the pad meets it: on a square edge the push is along the prism face's normal (a wedge held by
+    friction), on a round one it turns towards the pad's normal as the prism rolls onto the face."""
+    for pad_name, sign in (("left_pad", 1.0), ("right_pad", -1.0)):  # sign: the direction the pad's face faces
+        pad = spec.geom(pad_name)
+        hx, hy, hz = (float(v) for v in pad.size)
+        x, y, z = (float(v) for v in pad.pos)
+        face_x = x + sign * hx
+        pad.size = [hx, hy - radius_m, hz]
+        for k, side in enumerate((-1.0, 1.0)):
+            g = pad.parent.add_geom()
+            g.name = f"{pad_name}_edge_{k}"
+            g.type = mujoco.mjtGeom.mjGEOM_CYLINDER  # its axis is the body's z: the pad's height
+            g.size = [radius_m, hz, 0.0]
+            g.pos = [face_x - sign * radius_m, y + side * (hy - radius_m), z]
+            g.contype, g.conaffinity, g.group, g.density = pad.contype, pad.conaffinity, pad.group, 0.0
+            g.rgba = list(pad.rgba)
+            _set_surface(g, pair)
 
 
 def build_spec(
@@ -333,6 +371,7 @@ def build_spec(
     with_arm: bool = True,
     drive_inertia_kg: float = materials.DRIVE_INERTIA_KG,
     noslip_iterations: int = NOSLIP_ITERATIONS,
+    pad_edge_radius_m: float = materials.PAD_EDGE_RADIUS_M,
 ) -> mujoco.MjSpec:
     material = object_set if isinstance(object_set, materials.ObjectSetMaterials) else materials.object_material(object_set)
     if with_arm:
@@ -344,6 +383,8 @@ def build_spec(
         # (sum of the finger travels) is half of each finger's armature.
         for name in ("left_finger", "right_finger"):
             spec.joint(name).armature = 2.0 * drive_inertia_kg
+        if pad_edge_radius_m > 0:
+            round_pad_edges(spec, pad_edge_radius_m, material.pad_object)
     else:
         spec = mujoco.MjSpec()
     spec.modelname = "mogbench_cell"
@@ -360,9 +401,10 @@ def build_world(
     with_arm: bool = True,
     drive_inertia_kg: float = materials.DRIVE_INERTIA_KG,
     noslip_iterations: int = NOSLIP_ITERATIONS,
+    pad_edge_radius_m: float = materials.PAD_EDGE_RADIUS_M,
 ) -> tuple[mujoco.MjModel, WorldHandles]:
     """Compile the cell for ``scene`` with the named object set (or explicit materials)."""
-    spec = build_spec(scene, object_set, with_arm, drive_inertia_kg, noslip_iterations)
+    spec = build_spec(scene, object_set, with_arm, drive_inertia_kg, noslip_iterations, pad_edge_radius_m)
     try:
         model = spec.compile()
     except ValueError as e:
@@ -382,7 +424,7 @@ def world_handles(model: mujoco.MjModel, scene: Scene, with_arm: bool) -> WorldH
         pos_act = np.array([model.actuator(f"{j}_pos").id for j in ARM_JOINTS])
         vel_act = np.array([model.actuator(f"{j}_vel").id for j in ARM_JOINTS])
         grip, tcp, pad = model.actuator("gripper").id, model.site("tcp").id, model.site("pad_bottom").id
-        ggeoms = frozenset(model.geom(g).id for g in GRIPPER_GEOMS)
+        ggeoms = frozenset([model.geom(g).id for g in GRIPPER_GEOMS] + present(model, PAD_EDGE_GEOMS))
     else:
         arm_qpos = arm_dof = finger_qpos = pos_act = vel_act = np.zeros(0, int)
         grip = tcp = pad = -1
