@@ -390,3 +390,26 @@ def test_the_planner_section_runs_in_the_cell_of_the_materials_file(tmp_path, mo
     with pytest.raises(Stop):
         live("sog", [0], 1, "frictional", f)
     assert seen[0].noslip_iterations == 30
+
+
+def test_the_probe_s_closing_peak_is_the_cell_s_over_each_pick():
+    """PickProbe reads the cell's peak closing speed (not a second per-step computation): per pick, the same
+    figure the backend reports, and from 0 again at every pick (the planner section resets it per attempt)."""
+    from mogbench.backends.base import Uncertainty
+    from mogbench.backends.mujoco.backend import MujocoBackend
+    from mogbench.grasp import Grasp
+    from mogbench.scene.format import Scene, SceneObject
+    from mogbench.validation.trials import PickProbe
+
+    def square(oid, cx, cy=0.05, h=0.015):
+        return SceneObject(oid, np.array([[cx - h, cy - h], [cx + h, cy - h], [cx + h, cy + h], [cx - h, cy + h]]),
+                           0.02, 0.012)
+
+    b = MujocoBackend(uncertainty=Uncertainty(0.0, 0.002, 0.03))
+    b.reset(Scene((square(0, 0.035), square(1, 0.065), square(2, 0.16))), np.random.default_rng(3))
+    probe = PickProbe(b)
+    for grasp in (Grasp(0.05, 0.05, 0.0), Grasp(0.16, 0.05, 0.0)):
+        probe.peak = 0.0
+        out = b.execute(grasp)
+        reported = out.extra["peak_object_speed_closing_m_s"]
+        assert reported > 0 and probe.peak == pytest.approx(reported, abs=5e-5)

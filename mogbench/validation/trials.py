@@ -38,7 +38,8 @@ CREEP_SAMPLE_S = 0.05
 class PickProbe(PickWatcher):
     """What the pick cycle's state says beyond its outcome, read without
     changing it: the peak linear speed of any object while the jaws close
-    (after every step of the 'closing' phases); at the end of the squeeze, the
+    (the cell's own, ``Cell.peak_speed``, read as each 'closing' phase ends,
+    so that only the cell computes it every step); at the end of the squeeze, the
     friction MuJoCo used in each pair class and the deepest penetration of
     each; the friction cone usage of each pair class's most loaded contact at
     the end of the squeeze and at the end of the lift, when the jaws carry the
@@ -56,26 +57,24 @@ class PickProbe(PickWatcher):
         self.creep_m_s: float | None = None
         """The fastest creep of a grip contact while carried to the box (None: nothing was carried)."""
         self.model = backend.model
-        h = backend.h
-        self._dof = np.array([h.object_dof[i] for i in h.object_ids])[:, None] + np.arange(3)
-        self._classes = geom_classes(backend.model, h.object_geom_to_id)
-        backend.cell.watch(self)
+        self._cell = backend.cell
+        self._classes = geom_classes(backend.model, backend.h.object_geom_to_id)
+        self._cell.watch(self)
 
     def period_s(self, phase: str) -> float | None:
-        return {"closing": 0.0, "transit to the box": CREEP_SAMPLE_S}.get(phase)
+        return CREEP_SAMPLE_S if phase == "transit to the box" else None
 
     def begin(self, phase: str, data: mujoco.MjData) -> None:
         if phase == "transit to the grasp":  # a new pick (the planner section probes a whole episode)
             self.cone, self.creep_m_s = {}, None
 
     def sample(self, phase: str, data: mujoco.MjData) -> None:
-        if phase == "closing":
-            v = data.qvel[self._dof]
-            self.peak = max(self.peak, float(np.sqrt((v * v).sum(axis=1)).max()))
-        elif self.cone.get("lift"):  # the carry: creep, if something is carried
+        if self.cone.get("lift"):  # the carry: creep, if something is carried
             self.creep_m_s = max(self.creep_m_s or 0.0, contact_creep(self.model, data, self._classes))
 
     def end(self, phase: str, data: mujoco.MjData, completed: bool) -> None:
+        if phase == "closing":  # the cell tracks it over both closing phases of a pick, from 0 at the first
+            self.peak = max(self.peak, self._cell.peak_speed)
         # the last closing phase (the grip settle) ends the squeeze; a lift counts only if it was completed
         if phase == "closing" or (phase == "lift" and completed):
             at = "squeeze" if phase == "closing" else "lift"
