@@ -215,17 +215,16 @@ def paired_markdown(summaries: Sequence[Mapping], reference: str = REFERENCE,
              f"percentile bootstrap, {BOOTSTRAP_RESAMPLES} resamples, seeded):", "",
              "| comparison | metric | n | mean difference | paired-t 95 % CI | p (t) | bootstrap 95 % CI | CI excludes 0 |",
              "|---|---|---|---|---|---|---|---|"]
-    names = METRIC_NAMES
     metrics = paired_metrics(summaries)
     for p in paired_table(summaries, reference, metrics):
         d = dec[p.metric]
-        lines.append(f"| {lab(p.a)} − {lab(p.b)} | {names[p.metric]} | {p.n} | {_f(p.mean, d)} | "
+        lines.append(f"| {lab(p.a)} − {lab(p.b)} | {METRIC_NAMES[p.metric]} | {p.n} | {_f(p.mean, d)} | "
                      f"[{_f(p.t_ci[0], d)}, {_f(p.t_ci[1], d)}] | {p.p_value:.3f} | "
                      f"[{_f(p.boot_ci[0], d)}, {_f(p.boot_ci[1], d)}] | {'yes' if p.excludes_zero else 'no'} |")
     lines.append("")
     for m in metrics:
         order, sep = ordering(summaries, m)
         pairs = ", ".join(f"{lab(p.a)} > {lab(p.b)}" for p in sep) or "none"
-        lines.append(f"- Ordering by {names[m]}: {' > '.join(lab(o) for o in order)}. "
+        lines.append(f"- Ordering by {METRIC_NAMES[m]}: {' > '.join(lab(o) for o in order)}. "
                      f"Pairs whose paired CIs (both) exclude zero: {pairs}.")
     return "\n".join(lines)
