@@ -131,6 +131,24 @@ def test_composer_physics_mirrors_the_cell_and_renders_it():
         env.close()
 
 
+def test_the_mirror_is_the_cell_of_the_materials_file(tmp_path):
+    """A materials file changes the backend's cell; the composer physics is compiled from that cell, not the
+    default one (same solver settings, same gripper drive), so the mirror stays the same model."""
+    f = tmp_path / "lab.toml"
+    f.write_text("[materials.solver]\nnoslip_iterations = 7\n[materials.gripper]\ndrive_inertia_kg = 0.05\n")
+    env = make_environment(random_state=1, limits={"max_attempts": 1}, image=False,
+                           backend_options={"materials": str(f)})
+    try:
+        env.reset()
+        backend = env.task.core.backend
+        assert backend.model.opt.noslip_iterations == env.physics.model.opt.noslip_iterations == 7
+        left = backend.model.joint("left_finger").id
+        np.testing.assert_allclose(env.physics.model.dof_armature, backend.model.dof_armature)
+        assert backend.model.dof_armature[backend.model.jnt_dofadr[left]] == pytest.approx(0.1)
+    finally:
+        env.close()
+
+
 def test_only_the_mujoco_cell_can_be_mirrored():
     from mogbench.errors import ConfigError
 

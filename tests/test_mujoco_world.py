@@ -132,7 +132,11 @@ def test_rounded_pad_edges_keep_the_pad_and_round_only_its_sides(radius):
     from mogbench.scene.format import Scene, SceneObject
 
     square = SceneObject(0, np.array([[0.3, 0.3], [0.33, 0.3], [0.33, 0.33], [0.3, 0.33]]), 0.02, 0.01)
-    model, h = build_world(Scene((square,)), "frictional", pad_edge_radius_m=radius)
+    from dataclasses import replace
+
+    from mogbench.backends.mujoco.materials import DEFAULT_CELL_MATERIALS
+
+    model, h = build_world(Scene((square,)), "frictional", cell=replace(DEFAULT_CELL_MATERIALS, pad_edge_radius_m=radius))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     edges = present(model, PAD_EDGE_GEOMS)

@@ -58,7 +58,7 @@ class CellEntity(composer.ModelWrapperEntity):
         if not isinstance(core.backend, MujocoBackend):
             raise ConfigError(f"dm_env environment: the composer physics mirrors the MuJoCo cell; backend "
                               f"{core.config.backend!r} is not it (use the Gymnasium environment)")
-        spec = build_spec(core.scene, core.backend.material)
+        spec = build_spec(core.scene, core.backend.material, cell=core.backend.cell_materials)
         super()._build(mjcf.from_xml_string(spec.to_xml()))
 
     def mirror(self, physics: mjcf.Physics, core: DeclutterCore) -> None:

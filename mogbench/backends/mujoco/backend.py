@@ -51,10 +51,7 @@ class MujocoBackend:
         gripper drive (default ``materials.DEFAULT_CELL_MATERIALS``; a lab's
         own from ``materials.load_materials``)."""
         self.material = materials.object_material(object_set, materials_table)
-        cell = materials_table or materials.DEFAULT_CELL_MATERIALS
-        self.drive_inertia_kg = cell.drive_inertia_kg
-        self.noslip_iterations = cell.noslip_iterations
-        self.pad_edge_radius_m = cell.pad_edge_radius_m
+        self.cell_materials = materials_table or materials.DEFAULT_CELL_MATERIALS
         # Refuse a gripper setting outside the 2F-85's ranges before anything is simulated.
         for speed in (time_model.gripper_close_speed, time_model.gripper_open_speed):
             GripperRequest.make(0.0, speed, grip_force)
@@ -74,9 +71,7 @@ class MujocoBackend:
     # --- Backend protocol ------------------------------------------------------------------
 
     def reset(self, scene: Scene, random_state: np.random.Generator) -> None:
-        model, handles = build_world(scene, self.material, drive_inertia_kg=self.drive_inertia_kg,
-                                     noslip_iterations=self.noslip_iterations,
-                                     pad_edge_radius_m=self.pad_edge_radius_m)
+        model, handles = build_world(scene, self.material, cell=self.cell_materials)
         data = mujoco.MjData(model)
         self.scene, self.model, self.data, self.h = scene, model, data, handles
         self._area = reachable_area(scene.workspace)

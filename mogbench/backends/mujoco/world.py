@@ -369,11 +369,11 @@ def build_spec(
     scene: Scene,
     object_set: str | materials.ObjectSetMaterials,
     with_arm: bool = True,
-    drive_inertia_kg: float = materials.DRIVE_INERTIA_KG,
-    noslip_iterations: int = NOSLIP_ITERATIONS,
-    pad_edge_radius_m: float = materials.PAD_EDGE_RADIUS_M,
+    cell: materials.CellMaterials = materials.DEFAULT_CELL_MATERIALS,
 ) -> mujoco.MjSpec:
-    material = object_set if isinstance(object_set, materials.ObjectSetMaterials) else materials.object_material(object_set)
+    """The cell for ``scene``: the object set's pair materials (by name, from ``cell``, or given), and
+    ``cell``'s gripper drive, pad edges and solver settings."""
+    material = object_set if isinstance(object_set, materials.ObjectSetMaterials) else materials.object_material(object_set, cell)
     if with_arm:
         spec = mujoco.MjSpec.from_file(str(ARM_MJCF))
         spec.body("ur5_base").pos = [ROBOT_BASE_XY[0], ROBOT_BASE_XY[1], 0.0]
@@ -382,13 +382,13 @@ def build_spec(
         # One motor drives both fingers: its reflected inertia on the closure
         # (sum of the finger travels) is half of each finger's armature.
         for name in ("left_finger", "right_finger"):
-            spec.joint(name).armature = 2.0 * drive_inertia_kg
-        if pad_edge_radius_m > 0:
-            round_pad_edges(spec, pad_edge_radius_m, material.pad_object)
+            spec.joint(name).armature = 2.0 * cell.drive_inertia_kg
+        if cell.pad_edge_radius_m > 0:
+            round_pad_edges(spec, cell.pad_edge_radius_m, material.pad_object)
     else:
         spec = mujoco.MjSpec()
     spec.modelname = "mogbench_cell"
-    configure_options(spec, noslip_iterations)
+    configure_options(spec, cell.noslip_iterations)
     add_camera_and_lights(spec)
     add_table_and_box(spec, material.object_table)
     add_prisms(spec, scene.objects, material.object_object)
@@ -399,12 +399,10 @@ def build_world(
     scene: Scene,
     object_set: str | materials.ObjectSetMaterials,
     with_arm: bool = True,
-    drive_inertia_kg: float = materials.DRIVE_INERTIA_KG,
-    noslip_iterations: int = NOSLIP_ITERATIONS,
-    pad_edge_radius_m: float = materials.PAD_EDGE_RADIUS_M,
+    cell: materials.CellMaterials = materials.DEFAULT_CELL_MATERIALS,
 ) -> tuple[mujoco.MjModel, WorldHandles]:
-    """Compile the cell for ``scene`` with the named object set (or explicit materials)."""
-    spec = build_spec(scene, object_set, with_arm, drive_inertia_kg, noslip_iterations, pad_edge_radius_m)
+    """Compile the cell for ``scene`` (``build_spec``)."""
+    spec = build_spec(scene, object_set, with_arm, cell)
     try:
         model = spec.compile()
     except ValueError as e:
