@@ -4,6 +4,7 @@ determinism, and a tiny end-to-end run through the real pick cycle."""
 import argparse
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -194,9 +195,33 @@ def test_bad_options_are_refused_before_simulation():
     from mogbench.validation.bench import run_bench
 
     for argv in (["--families", "9"], ["--k", "1"], ["--sections", "rows,nope"], ["--object-set", "wood"],
-                 ["--trials", "0"]):
+                 ["--trials", "0"], ["--grip-force", "300"]):
         with pytest.raises(ConfigError):
             run_bench(_args(argv=argv))
+    with pytest.raises(ConfigError, match="gripper speed 0.3 m/s is outside the Robotiq 2F-85's 20-150 mm/s"):
+        run_bench(_args(argv=["--grip-speed", "0.3"]))
+
+
+def test_a_trial_closes_at_the_suite_s_closing_speed(monkeypatch):
+    import mogbench.backends.mujoco.backend as backend_module
+    from mogbench.validation.bench import row_trial
+    from mogbench.validation.trials import run_trial
+
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def capture(self, *a, **kw):
+        seen.append(kw)
+        raise Stop
+
+    monkeypatch.setattr(backend_module.MujocoBackend, "__init__", capture)
+    t = row_trial("vertex-to-face 4-gon k=2", 0)
+    for speed in (None, 0.05):
+        with pytest.raises(Stop):
+            run_trial(replace(t, grip_speed=speed))
+    assert [kw["grip_speed"] for kw in seen] == [None, 0.05]
 
 
 def test_off_table_causes_tell_drops_from_pushes():
@@ -383,13 +408,17 @@ def test_the_planner_section_runs_in_the_cell_of_the_materials_file(tmp_path, mo
         pass
 
     def capture(self, *a, materials_table=None, **kw):
-        seen.append(materials_table)
+        seen.append((materials_table, kw))
         raise Stop
 
     monkeypatch.setattr(backend_module.MujocoBackend, "__init__", capture)
     with pytest.raises(Stop):
         live("sog", [0], 1, "frictional", f)
-    assert seen[0].noslip_iterations == 30
+    assert seen[0][0].noslip_iterations == 30
+    assert seen[0][1]["grip_force"] == 60.0 and seen[0][1]["grip_speed"] is None
+    with pytest.raises(Stop):  # and at the suite's grip setting, not the default one
+        live("sog", [0], 1, "frictional", None, grip_force=120.0, grip_speed=0.05)
+    assert seen[1][0] is None and seen[1][1]["grip_force"] == 120.0 and seen[1][1]["grip_speed"] == 0.05
 
 
 def test_the_probe_s_closing_peak_is_the_cell_s_over_each_pick():

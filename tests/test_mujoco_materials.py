@@ -214,9 +214,15 @@ def test_the_run_options_reach_the_mujoco_backend(tmp_path):
     f.write_text("[materials.low-friction.object-table]\nmu = 0.15\n")
     b = make_backend("mujoco", "low-friction", Uncertainty.none(), False, {"materials": str(f), "grip_force": 100})
     assert b.grip_force == 100 and b.material.object_table.mu == 0.15
+    assert b.time_model.gripper_close_speed == 0.10  # the time model's, unless the options set it
+    b = make_backend("mujoco", "frictional", Uncertainty.none(), False, {"grip_speed": 0.05})
+    assert b.time_model.gripper_close_speed == 0.05
     with pytest.raises(ConfigError, match="grip_force"):
         make_backend("mujoco", "frictional", Uncertainty.none(), False, {"grip_force": "strong"})
-    with pytest.raises(ConfigError, match="materials and grip_force"):
+    for bad in (0.01, 0.2, "fast", True):
+        with pytest.raises(ConfigError, match=r"backend_options\.grip_speed: expected a closing speed in 0\.02-0\.15"):
+            make_backend("mujoco", "frictional", Uncertainty.none(), False, {"grip_speed": bad})
+    with pytest.raises(ConfigError, match="materials, grip_force and grip_speed"):
         make_backend("mujoco", "frictional", Uncertainty.none(), False, {"cell_config": "x"})
 
 

@@ -30,6 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--live", action="store_true", default=None, help="real backend: move the robot for real")
     p.add_argument("--materials", help="mujoco backend: a materials file overriding the contact pairs (docs/mujoco.md)")
     p.add_argument("--grip-force", type=float, help="mujoco backend: grip force [N] (20-235; default 60)")
+    p.add_argument("--grip-speed", type=float,
+                   help="mujoco backend: the gripper's closing speed [m/s] (0.02-0.15; default 0.10)")
     p.add_argument("--sigma-x", type=float, help="state noise std per axis [m] (default 0.002)")
     p.add_argument("--sigma-u-xy", type=float, help="control noise std per axis [m] (default 0.002)")
     p.add_argument("--sigma-u-theta-deg", type=float, help="control noise std of the angle [deg] (default 2)")
@@ -66,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     file = load_toml(args.config) if args.config else None
     backend_options = {k: v for k, v in (("cell_config", args.cell_config), ("calibration", args.calibration),
                                           ("live", args.live), ("materials", args.materials),
-                                          ("grip_force", args.grip_force)) if v is not None}
+                                          ("grip_force", args.grip_force), ("grip_speed", args.grip_speed))
+                       if v is not None}
     cli = {
         "methods": args.method, "seeds": args.seeds, "scenes": args.scenes, "object_set": args.object_set,
         "backend": args.backend, "backend_options": backend_options, "sigma_x": args.sigma_x,

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 from mogbench.backends.base import Backend, Uncertainty
 from mogbench.errors import ConfigError
+from mogbench.gripper import ROBOTIQ_2F85
 
 BACKENDS = ("mujoco", "real")
 
@@ -57,15 +58,23 @@ def make_backend(
         from mogbench.backends.mujoco import materials
         from mogbench.backends.mujoco.backend import MujocoBackend
 
-        unknown = set(options) - {"materials", "grip_force"}
+        unknown = set(options) - {"materials", "grip_force", "grip_speed"}
         if unknown:
-            raise ConfigError(f"backend_options: the mujoco backend takes materials and grip_force, not {sorted(unknown)}")
+            raise ConfigError("backend_options: the mujoco backend takes materials, grip_force and grip_speed, "
+                              f"not {sorted(unknown)}")
         table = _materials_table(options)
         force = options.get("grip_force", materials.GRIP_FORCE_N)
         if isinstance(force, bool) or not isinstance(force, int | float):
             raise ConfigError(f"backend_options.grip_force: expected a number of newtons, got {force!r}")
+        speed = options.get("grip_speed")
+        if speed is not None:
+            lo, hi = ROBOTIQ_2F85.speed_range
+            if isinstance(speed, bool) or not isinstance(speed, int | float) or not lo <= speed <= hi:
+                raise ConfigError(f"backend_options.grip_speed: expected a closing speed in {lo:g}-{hi:g} m/s "
+                                  f"(the 2F-85's range), got {speed!r}")
         return MujocoBackend(object_set, uncertainty, perception=perception, record=record,
-                             grip_force=float(force), materials_table=table)
+                             grip_force=float(force), materials_table=table,
+                             grip_speed=None if speed is None else float(speed))
     if name == "real":
         try:
             from mogbench.backends.real import make_real_backend  # type: ignore[attr-defined]

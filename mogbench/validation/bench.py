@@ -44,6 +44,7 @@ def _ints(text: str, what: str) -> tuple[int, ...]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from mogbench.backends.mujoco.materials import GRIP_FORCE_N
+    from mogbench.backends.mujoco.timing import DEFAULT_TIME_MODEL
 
     p.add_argument("--trials", type=int, default=20, help="trials per row configuration (default 20)")
     p.add_argument("--families", default="3,4,5,6,7,8", help="polygon families by side count (default 3..8)")
@@ -51,6 +52,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--arrangements", default="face-to-face,vertex-to-face,vertex-to-vertex")
     p.add_argument("--object-set", default="frictional", help="frictional | low-friction (rows, coulomb, planner)")
     p.add_argument("--grip-force", type=float, default=GRIP_FORCE_N, help=f"grip force [N] (default {GRIP_FORCE_N:g})")
+    p.add_argument("--grip-speed", type=float, default=None,
+                   help=f"the gripper's closing speed [m/s], 0.02-0.15 (default {DEFAULT_TIME_MODEL.gripper_close_speed:g})")
     p.add_argument("--materials", type=Path, default=None,
                    help="a materials file overriding the cell's contact pairs and drive (docs/mujoco.md)")
     p.add_argument("--workers", type=int, default=1, help="processes (results do not depend on it)")
@@ -331,9 +334,15 @@ def run_bench(args: argparse.Namespace) -> dict:
     from mogbench.backends.mujoco.materials import load_materials
 
     object_material(args.object_set, load_materials(args.materials) if args.materials else None)  # refuse bad input first
+    from mogbench.backends.mujoco.gripper_control import GripperRequest
+    from mogbench.backends.mujoco.timing import DEFAULT_TIME_MODEL
+
+    grip_speed = DEFAULT_TIME_MODEL.gripper_close_speed if args.grip_speed is None else args.grip_speed
+    GripperRequest.make(0.0, grip_speed, args.grip_force)  # a setting outside the 2F-85's ranges, before simulating
 
     t0, c0 = time.perf_counter(), time.process_time()
-    figures: dict = {"object_set": args.object_set, "grip_force_n": args.grip_force, "trials_per_row": args.trials,
+    figures: dict = {"object_set": args.object_set, "grip_force_n": args.grip_force, "grip_speed_m_s": grip_speed,
+                     "trials_per_row": args.trials,
                      "seed": args.seed, "rows_drawn": "exactly" if args.exact else "jittered"}
     trials, parts = [], {}
     if "rows" in sections:
@@ -352,10 +361,11 @@ def run_bench(args: argparse.Namespace) -> dict:
     if args.progress:
         def progress(done: int, total: int) -> None:
             print(f"\r  {done}/{total} trials", end="" if done < total else "\n", file=sys.stderr, flush=True)
-    if args.materials:
+    if args.materials or args.grip_speed is not None:
         from dataclasses import replace
 
-        trials = [replace(t, materials=str(args.materials)) for t in trials]
+        trials = [replace(t, materials=str(args.materials) if args.materials else None, grip_speed=args.grip_speed)
+                  for t in trials]
     results = run_trials(trials, args.workers, progress)
     by_cfg: dict[str, list[dict]] = {}
     for r in results:
@@ -425,7 +435,7 @@ def _planner_section(args) -> dict:
         if args.planner_scenes < 1 or args.planner_attempts < 1:
             raise ConfigError("--planner-scenes and --planner-attempts must be at least 1")
         attempts = live(args.method, list(range(args.planner_scenes)), args.planner_attempts, args.object_set,
-                        args.materials)
+                        args.materials, args.grip_force, args.grip_speed)
         basis = (f"{args.method} on benchmark scenes 0..{args.planner_scenes - 1}, first {args.planner_attempts} "
                  "attempts each: true state, executed grasp")
     off = sum(a.left_table for a in attempts)

@@ -102,12 +102,14 @@ class _TrueStateRecorder:
 
 
 def live(method: str, scene_seeds: list[int], attempts: int, object_set: str,
-         materials_file: Path | None = None) -> list[PlannedAttempt]:
+         materials_file: Path | None = None, grip_force: float | None = None,
+         grip_speed: float | None = None) -> list[PlannedAttempt]:
     """The first ``attempts`` attempts of ``method`` on benchmark scenes
-    ``scene_seeds``, with the paper's uncertainty and the harness's seeding."""
+    ``scene_seeds``, with the paper's uncertainty and the harness's seeding,
+    in the cell of ``materials_file`` and at the grip setting given (None: the defaults)."""
     from mogbench.backends.base import Uncertainty
     from mogbench.backends.mujoco.backend import MujocoBackend
-    from mogbench.backends.mujoco.materials import load_materials
+    from mogbench.backends.mujoco.materials import GRIP_FORCE_N, load_materials
     from mogbench.harness.declutter import Limits, declutter
     from mogbench.harness.seeding import episode_rngs
     from mogbench.methods.registry import get_method
@@ -122,7 +124,8 @@ def live(method: str, scene_seeds: list[int], attempts: int, object_set: str,
     for seed in scene_seeds:
         planner = get_method(method).make_planner(unc)
         rngs = episode_rngs(method, seed)
-        backend = MujocoBackend(object_set=object_set, uncertainty=unc, materials_table=table)
+        backend = MujocoBackend(object_set=object_set, uncertainty=unc, materials_table=table,
+                                grip_force=GRIP_FORCE_N if grip_force is None else grip_force, grip_speed=grip_speed)
         rec = _TrueStateRecorder()
         try:
             ep = declutter(backend, planner, load_scene(benchmark_scene_path(seed)), Limits(max_attempts=attempts),

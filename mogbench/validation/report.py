@@ -46,9 +46,15 @@ def _cone(c: dict) -> str:
             f"(creep) while carried to the box: {creep}")
 
 
+def _speed_mm_s(f: dict) -> str:
+    # figures written before the closing speed could be set were all at the time model's 0.10 m/s
+    return f"{1000 * f.get('grip_speed_m_s', 0.10):g}"
+
+
 def text_lines(f: dict) -> dict:
     """Label -> aligned line, for the generic ``bench`` printer."""
-    out: dict[str, str] = {"object set / grip force": f"{f['object_set']} / {f['grip_force_n']:g} N"}
+    out: dict[str, str] = {"object set / grip force / closing speed":
+                           f"{f['object_set']} / {f['grip_force_n']:g} N / {_speed_mm_s(f)} mm/s"}
     for r in f.get("rows", []):
         note = f"  [{'; '.join(r['notes'])}]" if r["notes"] else ""
         out[r["config"]] = (f"lifted whole {_pct(r)}  delivered {r['mean_delivered']:.2f}/{r['k']}  "
@@ -93,7 +99,8 @@ def text_lines(f: dict) -> dict:
 
 
 def markdown(f: dict) -> str:
-    lines = [f"Object set **{f['object_set']}**, grip force {f['grip_force_n']:g} N, {f['trials_per_row']} trials per "
+    lines = [f"Object set **{f['object_set']}**, grip force {f['grip_force_n']:g} N, closing at {_speed_mm_s(f)} mm/s, "
+             f"{f['trials_per_row']} trials per "
              f"row, seed {f['seed']}.", ""]
     if f.get("rows"):
         lines += ["| row | lifted whole | delivered | off table | main failures | geometry |", "|---|---|---|---|---|---|"]

@@ -121,6 +121,8 @@ class Trial:
     control_noise: bool = True
     materials: str | None = None
     """A materials file (for sensitivity studies); None: the defaults."""
+    grip_speed: float | None = None
+    """The gripper's closing speed [m/s]; None: the time model's (0.10)."""
     push_factor: float | None = None
     """None: one grasp through the pick cycle. A number: no grasp; the row's
     single prism is pushed along the table at this multiple of its sliding
@@ -166,7 +168,8 @@ def run_trial(t: Trial) -> dict:
     from mogbench.backends.mujoco.materials import load_materials
 
     table = load_materials(t.materials) if t.materials else None
-    backend = MujocoBackend(object_set=t.object_set, uncertainty=noise, grip_force=t.grip_force, materials_table=table)
+    backend = MujocoBackend(object_set=t.object_set, uncertainty=noise, grip_force=t.grip_force, materials_table=table,
+                            grip_speed=t.grip_speed)
     try:
         backend.reset(scene, rng)
         probe = PickProbe(backend)

@@ -7,6 +7,7 @@ the executed grasp is the commanded one perturbed by sigma_u.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -46,10 +47,15 @@ class MujocoBackend:
         time_model: TimeModel = DEFAULT_TIME_MODEL,
         grip_force: float = materials.GRIP_FORCE_N,
         materials_table: materials.CellMaterials | None = None,
+        grip_speed: float | None = None,
     ) -> None:
         """``materials_table``: the contact materials per object set and the
         gripper drive (default ``materials.DEFAULT_CELL_MATERIALS``; a lab's
-        own from ``materials.load_materials``)."""
+        own from ``materials.load_materials``). ``grip_speed``: the closing
+        speed requested of the 2F-85 [m/s] (its rSP register, 20-150 mm/s),
+        instead of ``time_model``'s."""
+        if grip_speed is not None:
+            time_model = replace(time_model, gripper_close_speed=float(grip_speed))
         self.material = materials.object_material(object_set, materials_table)
         self.cell_materials = materials_table or materials.DEFAULT_CELL_MATERIALS
         # Refuse a gripper setting outside the 2F-85's ranges before anything is simulated.
