@@ -10,8 +10,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import sys
 
 from mogbench.machine import describe_machine
+from mogbench.provenance import code_revision, measured_with
 
 HELP = "measure speed (planning, sim, harness), d*_f over the object set (diameters) and physics validity (holds)"
 
@@ -38,8 +40,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     mod = importlib.import_module(args._bench_module)
+    before = code_revision()
     figures = mod.run_bench(args)
     figures.setdefault("machine", describe_machine())  # bench holds already has it, for its --markdown
+    figures["code"] = measured_with(before, code_revision())
+    if figures["code"]["changed_during_run"]:
+        print("mogbench bench: the package's source changed while this ran; its worker processes may have run "
+              "different code, so these figures belong to no one version (run measurements from a checkout that "
+              "nothing edits, e.g. `git worktree add`)", file=sys.stderr)
+    elif figures["code"]["dirty"]:
+        print("mogbench bench: measured on uncommitted changes (figures['code']['dirty'])", file=sys.stderr)
     if args.json:
         print(json.dumps(figures, indent=1))
     else:
