@@ -153,6 +153,13 @@ def main() -> None:
                    help="measure only the variants whose names start with one of these (comma-separated; "
                         "'defaults', 'noslip', ...); the table lists every variant measured so far")
     args = p.parse_args()
+    names = ["defaults", *(f"{param} x{f:g}" for param in PARAMETERS for f in FACTORS), *COMBINED]
+    if args.only:
+        for o in args.only:
+            if not any(n.startswith(o) for n in names):
+                sys.exit(f"--only {o!r}: no variant's name starts with it; the variants are: {', '.join(names)}")
+        chosen = [n for n in names if any(n.startswith(o) for o in args.only)]
+        print(f"--only selects {len(chosen)} variant(s): {', '.join(chosen)}", file=sys.stderr)
     args.out.mkdir(parents=True, exist_ok=True)
     results = [measure("defaults", None, args.out, args)]
     unrepresentable = []
