@@ -222,6 +222,13 @@ def test_a_trial_closes_at_the_suite_s_closing_speed(monkeypatch):
         with pytest.raises(Stop):
             run_trial(replace(t, grip_speed=speed))
     assert [kw["grip_speed"] for kw in seen] == [None, 0.05]
+    # the same trial explained (`mogbench explain --row ... --grip-speed`) closes at the same speed
+    from mogbench.validation.explain import explain_trial
+
+    assert row_trial("vertex-to-face 4-gon k=2", 0, grip_speed=0.05) == replace(t, grip_speed=0.05)
+    with pytest.raises(Stop):
+        explain_trial(row_trial("vertex-to-face 4-gon k=2", 0, grip_speed=0.05), 0.25)
+    assert seen[-1]["grip_speed"] == 0.05
 
 
 def test_off_table_causes_tell_drops_from_pushes():

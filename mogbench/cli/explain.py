@@ -21,6 +21,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="with --row: bench holds' base seed (default 0)")
     p.add_argument("--object-set", default="frictional", help="with --row: frictional | low-friction")
     p.add_argument("--grip-force", type=float, default=None, help="with --row: grip force [N] (default 60)")
+    p.add_argument("--grip-speed", type=float, default=None,
+                   help="with --row: closing speed [m/s] (default 0.10), as bench holds --grip-speed")
     p.add_argument("--materials", type=Path, default=None, help="with --row: a materials file (docs/mujoco.md)")
     p.add_argument("--exact", action="store_true", help="with --row: drawn without gaps, offsets or control noise")
     p.add_argument("--every", type=float, default=None, metavar="S",
@@ -48,6 +50,6 @@ def run(args: argparse.Namespace) -> int:
         # refuse a bad object set or materials file before anything is simulated
         object_material(args.object_set, load_materials(args.materials) if args.materials else None)
         e = explain_trial(row_trial(args.row, args.trial, args.seed, args.object_set, args.grip_force, args.exact,
-                                    args.materials), every)
+                                    args.materials, args.grip_speed), every)
     print(json.dumps(e.to_json(), indent=1) if args.json else e.text())
     return 0

@@ -20,6 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the control noise (default 0)")
     parser.add_argument("--no-noise", action="store_true", help="execute the grasp exactly (sigma_u = 0)")
     parser.add_argument("--grip-force", type=float, default=None, help="grip force [N], 20-235")
+    parser.add_argument("--grip-speed", type=float, default=None, help="closing speed [m/s], 0.02-0.15 (default 0.10)")
     parser.add_argument("--materials", type=Path, help="a materials file overriding the contact pairs (docs/mujoco.md)")
     parser.add_argument("--json", action="store_true", help="print the outcome as JSON")
     parser.add_argument("--png", type=Path, help="save an overhead render of the end state")
@@ -42,7 +43,8 @@ def run(args: argparse.Namespace) -> int:
     uncertainty = Uncertainty.none() if args.no_noise else Uncertainty()
     force = materials.GRIP_FORCE_N if args.grip_force is None else args.grip_force
     table = materials.load_materials(args.materials) if args.materials else None
-    backend = MujocoBackend(object_set=args.objects, uncertainty=uncertainty, grip_force=force, materials_table=table)
+    backend = MujocoBackend(object_set=args.objects, uncertainty=uncertainty, grip_force=force, materials_table=table,
+                            grip_speed=args.grip_speed)
     try:
         backend.reset(scene, np.random.default_rng(args.seed))
         t0 = time.perf_counter()

@@ -120,9 +120,10 @@ def _row_trials(args, families, ks, arrangements):
 
 
 def row_trial(config: str, index: int, seed: int = 0, object_set: str = "frictional", grip_force: float | None = None,
-              exact: bool = False, materials: Path | None = None):
+              exact: bool = False, materials: Path | None = None, grip_speed: float | None = None):
     """Trial ``index`` of the row configuration named ``config`` (as ``bench holds``
-    names its rows, e.g. 'vertex-to-face 3-gon k=3'), drawn as the suite draws it."""
+    names its rows, e.g. 'vertex-to-face 3-gon k=3'), drawn as the suite draws it,
+    in the cell of ``materials`` and closing at ``grip_speed`` (None: the defaults)."""
     from argparse import Namespace
     from dataclasses import replace
 
@@ -139,7 +140,7 @@ def row_trial(config: str, index: int, seed: int = 0, object_set: str = "frictio
         raise ConfigError(f"--row {config!r}: no such row; bench holds names them like "
                           f"{', '.join(repr(n) for n in list(layouts)[:3])} (see its output)")
     t = next(t for t in trials if t.config == config and t.index == index)
-    return t if materials is None else replace(t, materials=str(materials))
+    return replace(t, materials=None if materials is None else str(materials), grip_speed=grip_speed)
 
 
 def _threshold_trials(args):

@@ -352,7 +352,8 @@ def explain_trial(trial, period_s: float = SAMPLE_PERIOD_S) -> Explanation:
     watcher = AttemptWatcher(0, period_s, follow=tuple(o.id for o in scene.objects))
     table = load_materials(trial.materials) if trial.materials else None
     backend = MujocoBackend(object_set=trial.object_set, grip_force=trial.grip_force, materials_table=table,
-                            uncertainty=PAPER_CONTROL_NOISE if trial.control_noise else Uncertainty.none())
+                            uncertainty=PAPER_CONTROL_NOISE if trial.control_noise else Uncertainty.none(),
+                            grip_speed=trial.grip_speed)
     try:
         backend.reset(scene, rng)
         watcher.install(backend)
