@@ -165,6 +165,8 @@ def test_tiny_bench_run_structure_and_squares_hold(tmp_path):
     (row,) = f["rows"]
     assert row["config"] == "face-to-face 4-gon k=2" and row["trials"] == 2 and row["k"] == 2
     assert set(row) >= {"lifted_whole", "lifted_whole_fraction", "mean_delivered", "left_table", "failures"}
+    # the trials that were not lifted whole, by index (what `mogbench explain --row CONFIG --trial N` takes)
+    assert len(row["not_lifted_whole"]) == 2 - row["lifted_whole"] and set(row["not_lifted_whole"]) <= {0, 1}
     assert f["rows_peak_speed_closing_m_s"]["n"] == 2
     # the squeeze's deepest penetration, per pair class the squares made (read from data.contact)
     assert set(f["rows_contact_depth_mm"]) >= {"object-object", "pad-object"}
@@ -449,3 +451,14 @@ def test_the_probe_s_closing_peak_is_the_cell_s_over_each_pick():
         out = b.execute(grasp)
         reported = out.extra["peak_object_speed_closing_m_s"]
         assert reported > 0 and probe.peak == pytest.approx(reported, abs=5e-5)
+
+
+def test_a_row_s_summary_names_the_trials_that_were_not_lifted_whole():
+    from mogbench.validation.bench import _summary
+
+    results = [{"index": i, "lifted_whole": i % 3 == 0, "delivered": 2 if i % 3 == 0 else 1, "left_table": 0,
+                "left_table_by_cause": {}, "failure": None if i % 3 == 0 else "dropped object(s) [1] before the box",
+                "mu_used": {"pad-object": 1.0}} for i in (4, 0, 2, 3, 1)]  # in the order workers finish
+    s = _summary(results)
+    assert s["lifted_whole"] == 2 and s["not_lifted_whole"] == [1, 2, 4]
+    assert s["failures"] == {"dropped object(s) [1] before the box": 3}

@@ -224,6 +224,8 @@ def _summary(results: list[dict]) -> dict:
         "left_table": sum(r["left_table"] for r in results),
         "left_table_by_cause": _causes(r["left_table_by_cause"] for r in results),
         "failures": dict(fails.most_common(3)),
+        # which trials to look at: `mogbench explain --row CONFIG --trial N` replays one with its contacts
+        "not_lifted_whole": sorted(r["index"] for r in results if not r["lifted_whole"]),
         "mu_used": {k: sorted(v) for k, v in sorted(mu_used.items())},
     }
 
