@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mogbench.backends.mujoco.materials import GRIP_FORCE_N
 from mogbench.errors import ResultsError
 from mogbench.geometry.jaws import in_band_area_fraction
 from mogbench.gripper import ROBOTIQ_2F85
@@ -102,14 +103,15 @@ class _TrueStateRecorder:
 
 
 def live(method: str, scene_seeds: list[int], attempts: int, object_set: str,
-         materials_file: Path | None = None, grip_force: float | None = None,
+         materials_file: Path | None = None, grip_force: float = GRIP_FORCE_N,
          grip_speed: float | None = None) -> list[PlannedAttempt]:
     """The first ``attempts`` attempts of ``method`` on benchmark scenes
     ``scene_seeds``, with the paper's uncertainty and the harness's seeding,
-    in the cell of ``materials_file`` and at the grip setting given (None: the defaults)."""
+    in the cell of ``materials_file`` (None: the defaults), at ``grip_force`` and closing at ``grip_speed``
+    (None: the time model's)."""
     from mogbench.backends.base import Uncertainty
     from mogbench.backends.mujoco.backend import MujocoBackend
-    from mogbench.backends.mujoco.materials import GRIP_FORCE_N, load_materials
+    from mogbench.backends.mujoco.materials import load_materials
     from mogbench.harness.declutter import Limits, declutter
     from mogbench.harness.seeding import episode_rngs
     from mogbench.methods.registry import get_method
@@ -125,7 +127,7 @@ def live(method: str, scene_seeds: list[int], attempts: int, object_set: str,
         planner = get_method(method).make_planner(unc)
         rngs = episode_rngs(method, seed)
         backend = MujocoBackend(object_set=object_set, uncertainty=unc, materials_table=table,
-                                grip_force=GRIP_FORCE_N if grip_force is None else grip_force, grip_speed=grip_speed)
+                                grip_force=grip_force, grip_speed=grip_speed)
         rec = _TrueStateRecorder()
         try:
             ep = declutter(backend, planner, load_scene(benchmark_scene_path(seed)), Limits(max_attempts=attempts),
