@@ -98,16 +98,18 @@ def test_a_lab_s_materials_file_overrides_the_defaults(tmp_path):
 
 
 def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetration(tmp_path):
-    """Each pair class's time constant and impedance reach data.contact, and a
-    softer pair overlaps more under the same squeeze."""
+    """Each pair class's time constant, impedance and impedance width reach
+    data.contact; a softer pair overlaps more under the same squeeze, and a
+    pair whose impedance reaches dmax at a shallower depth overlaps less."""
     from mogbench.validation.friction import contact_depth_mm, geom_classes
 
-    f = tmp_path / "soft.toml"
-    f.write_text("[materials.frictional.object-object]\ncontact_timeconst_s = 0.005\ncontact_dmax = 0.99\n"
-                 "[materials.frictional.pad-object]\ncontact_timeconst_s = 0.004\n")
-    table = materials.load_materials(f)
+    soft, narrow = tmp_path / "soft.toml", tmp_path / "narrow.toml"
+    soft.write_text("[materials.frictional.object-object]\ncontact_timeconst_s = 0.005\ncontact_dmax = 0.99\n"
+                    "[materials.frictional.pad-object]\ncontact_timeconst_s = 0.004\n")
+    narrow.write_text("[materials.frictional.object-object]\ncontact_width_m = 0.0001\n")
     depth, used = {}, {}
-    for name, cell in (("default", None), ("soft", table)):
+    for name, cell in (("default", None), ("soft", materials.load_materials(soft)),
+                       ("narrow", materials.load_materials(narrow))):
         b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=cell)
         b.reset(Scene((square(0, CX - 0.015, mass=0.006), square(1, CX + 0.015, mass=0.006))), np.random.default_rng(0))
         classes = geom_classes(b.model, b.h.object_geom_to_id)
@@ -119,7 +121,8 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
                 a, k = classes.get(int(c.geom1)), classes.get(int(c.geom2))
                 if a and k and {a, k} in ({"object"}, {"pad", "object"}):
                     key = "object-object" if a == k else "pad-object"
-                    seen.setdefault(key, set()).add((tuple(np.round(c.solref, 6)), round(float(c.solimp[1]), 6)))
+                    seen.setdefault(key, set()).add(
+                        (tuple(np.round(c.solref, 6)), round(float(c.solimp[1]), 6), round(float(c.solimp[2]), 6)))
 
         probe_depth = {}
 
@@ -132,10 +135,15 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
         b.cell.watch(Squeeze())
         run_pick_cycle(b.cell, Grasp(CX, CY, 0.0))
         depth[name], used[name] = probe_depth, seen
-    assert used["default"] == {"object-object": {((0.0025, 1.0), 0.995)}, "pad-object": {((0.0025, 1.0), 0.995)}}
-    assert used["soft"] == {"object-object": {((0.005, 1.0), 0.99)}, "pad-object": {((0.004, 1.0), 0.995)}}
+    assert used["default"] == {"object-object": {((0.0025, 1.0), 0.995, 0.001)},
+                               "pad-object": {((0.0025, 1.0), 0.995, 0.001)}}
+    assert used["soft"] == {"object-object": {((0.005, 1.0), 0.99, 0.001)}, "pad-object": {((0.004, 1.0), 0.995, 0.001)}}
+    assert used["narrow"] == {"object-object": {((0.0025, 1.0), 0.995, 0.0001)},
+                              "pad-object": {((0.0025, 1.0), 0.995, 0.001)}}
     for k in ("object-object", "pad-object"):
         assert depth["default"][k] < 0.8 * depth["soft"][k], (k, depth)
+    assert depth["narrow"]["object-object"] < 0.7 * depth["default"]["object-object"], depth
+    assert depth["narrow"]["pad-object"] == pytest.approx(depth["default"]["pad-object"], rel=0.2), depth
 
 
 @pytest.mark.parametrize(
@@ -150,6 +158,10 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
         ({"frictional": {"pad-object": {"nu": 0.5}}}, "frictional.pad-object.nu"),
         ({"frictional": {"pad-object": {"contact_timeconst_s": 0.001}}}, "frictional.pad-object.contact_timeconst_s"),
         ({"low-friction": {"object-object": {"contact_dmax": 1.0}}}, "low-friction.object-object.contact_dmax"),
+        ({"frictional": {"pad-object": {"contact_width_m": 0.0}}}, "frictional.pad-object.contact_width_m: 0.0 is outside"),
+        ({"frictional": {"object-table": {"contact_width_m": math.nan}}}, "frictional.object-table.contact_width_m"),
+        ({"low-friction": {"pad-object": {"contact_width_m": "0.1 mm"}}},
+         "low-friction.pad-object.contact_width_m: expected a number"),
         ({"gripper": {"drive_inertia_kg": 0.0}}, "gripper.drive_inertia_kg"),
         ({"gripper": {"stiffness": 1.0}}, "gripper: expected a table with drive_inertia_kg"),
         ({"gripper": {"pad_edge_radius_m": 0.006}}, "gripper.pad_edge_radius_m: 0.006 is outside 0-0.005"),

@@ -60,20 +60,34 @@ two steps)."""
 CONTACT_DMAX = 0.995
 """MuJoCo's contact impedance at depth (solimp[1]): the share of the force
 the contact carries rigidly. Penetration at a given force scales with
-(1 - dmax) * timeconst^2 / mass. A real taped edge sinks ~0.1-0.25 mm into
+(1 - impedance) * timeconst^2 / mass. A real taped edge sinks ~0.1-0.25 mm into
 tape and rubber pads take ~0.2-0.5 mm (docs/mujoco.md, "Contact stiffness");
 with 2.5 ms and 0.995, 6-24 g prisms squeezed at 60 N overlap their
 neighbours by 0.74 mm (median) and the pads by 0.63 mm (`bench holds`,
-"deepest contact penetration"): still softer than real, but the stiffest
-setting the impedance's 1 mm ramp (CONTACT_SOLIMP_WIDTH_M) lets through
-without shortening the step. The cell before 2026-12-15 used 5 ms and 0.99
-(2.1 mm and 1.3 mm: experiments/cells/soft-contacts.toml reproduces it).
-A materials file may set both per pair class."""
+"deepest contact penetration"): softer than real, because the impedance only
+reaches dmax at the depth CONTACT_SOLIMP_WIDTH_M. The cell before 2026-12-15
+used 5 ms and 0.99 (2.1 mm and 1.3 mm: experiments/cells/soft-contacts.toml
+reproduces it). A materials file may set both per pair class."""
 CONTACT_SOLIMP_D0 = 0.95
+"""The impedance at first touch (solimp[0]): softer than at depth, so that a
+contact forms without an impulse."""
 CONTACT_SOLIMP_WIDTH_M = 0.001
+"""The depth over which the impedance rises from CONTACT_SOLIMP_D0 to dmax
+(solimp[2]; MuJoCo's default midpoint 0.5 and power 2 shape the rise). It,
+not dmax, sets how far a squeezed prism sinks: a contact settles where
+(1 - impedance(depth)) * timeconst^2 * force / mass equals the depth, and
+with a 1 mm rise the impedance at 0.7 mm is still ~0.99. So it is the depth
+at which the modelled contact becomes as stiff as it gets, and the real
+counterpart is how far a taped edge sinks before the acrylic under the tape
+carries the load: ~0.1-0.25 mm (the tape is 0.25 mm thick). A materials file
+may set it per pair class (``contact_width_m``); docs/mujoco.md, "Contact
+stiffness", has what 0.1 mm does. The default stays 1 mm, the cell every
+committed figure was made in."""
 TIMECONST_RANGE_S = (0.002, 0.05)
 """2 ms is twice the 1 ms grasp step: MuJoCo raises shorter ones to that anyway."""
 DMAX_RANGE = (0.95, 0.9999)
+WIDTH_RANGE_M = (0.00002, 0.005)
+"""20 um (a tenth of the tape) to 5 mm (well beyond any real overlap)."""
 
 GRIP_FORCE_N = 60.0
 """Default grip force [N], inside the 2F-85's 20-235 N; a moderate setting
@@ -89,6 +103,7 @@ class PairMaterial:
     source: str = ""
     contact_timeconst_s: float = CONTACT_TIMECONST_S
     contact_dmax: float = CONTACT_DMAX
+    contact_width_m: float = CONTACT_SOLIMP_WIDTH_M
 
     @property
     def solref(self) -> tuple[float, float]:
@@ -97,7 +112,7 @@ class PairMaterial:
 
     @property
     def solimp(self) -> tuple[float, float, float, float, float]:
-        return (CONTACT_SOLIMP_D0, self.contact_dmax, CONTACT_SOLIMP_WIDTH_M, 0.5, 2.0)
+        return (CONTACT_SOLIMP_D0, self.contact_dmax, self.contact_width_m, 0.5, 2.0)
 
     @property
     def friction(self) -> tuple[float, float, float]:
@@ -299,9 +314,11 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
                     pair = replace(pair, contact_timeconst_s=_number(f, value, TIMECONST_RANGE_S))
                 elif key == "contact_dmax":
                     pair = replace(pair, contact_dmax=_number(f, value, DMAX_RANGE))
+                elif key == "contact_width_m":
+                    pair = replace(pair, contact_width_m=_number(f, value, WIDTH_RANGE_M))
                 else:
-                    raise ConfigError(
-                        f"{f}: unknown field; choose mu, edge_patch_m, contact_timeconst_s, contact_dmax or source")
+                    raise ConfigError(f"{f}: unknown field; choose mu, edge_patch_m, contact_timeconst_s, "
+                                      "contact_dmax, contact_width_m or source")
             current = replace(current, **{field_name: pair})
         out[set_name] = current
     return CellMaterials(out, inertia, noslip, edge_radius)
