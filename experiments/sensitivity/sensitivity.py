@@ -37,15 +37,19 @@ def pair_scaled(pair_class: str, field: str, factor: float) -> dict:
     return doc
 
 
-def contact_scaled(timeconst_factor: float, softness_factor: float) -> dict:
-    """Every pair class of both sets with its contact time constant and its
-    softness 1 - dmax scaled: penetration goes with (1 - dmax) timeconst^2."""
+def contact_scaled(timeconst_factor: float = 1.0, softness_factor: float = 1.0, width_factor: float = 1.0) -> dict:
+    """Every pair class of both sets with its contact time constant, its
+    softness 1 - dmax and the depth over which its impedance reaches dmax
+    scaled: penetration goes with (1 - impedance(depth)) timeconst^2."""
     doc: dict = {}
     for name, mats in SETS.items():
         for pc in M.PAIR_CLASSES:
             pair = mats.pair(pc)
-            doc.setdefault(name, {})[pc] = {"contact_timeconst_s": pair.contact_timeconst_s * timeconst_factor,
-                                            "contact_dmax": 1.0 - (1.0 - pair.contact_dmax) * softness_factor}
+            values = {"contact_timeconst_s": pair.contact_timeconst_s * timeconst_factor,
+                      "contact_dmax": 1.0 - (1.0 - pair.contact_dmax) * softness_factor}
+            if width_factor != 1.0:  # the files of the variants measured before the width could be set stay as they were
+                values["contact_width_m"] = pair.contact_width_m * width_factor
+            doc.setdefault(name, {})[pc] = values
     return doc
 
 
@@ -55,8 +59,9 @@ PARAMETERS = {
     "pad-object mu": lambda f: pair_scaled("pad-object", "mu", f),
     "object-table mu": lambda f: pair_scaled("object-table", "mu", f),
     "drive inertia": lambda f: {"gripper": {"drive_inertia_kg": M.DRIVE_INERTIA_KG * f}},
-    "contact time constant": lambda f: contact_scaled(f, 1.0),
-    "contact softness 1-dmax": lambda f: contact_scaled(1.0, f),
+    "contact time constant": lambda f: contact_scaled(timeconst_factor=f),
+    "contact softness 1-dmax": lambda f: contact_scaled(softness_factor=f),
+    "contact impedance width": lambda f: contact_scaled(width_factor=f),
     "noslip iterations": lambda f: {"solver": {"noslip_iterations": round(M.NOSLIP_ITERATIONS * f)}},
 }
 FACTORS = (0.5, 2.0)
@@ -65,11 +70,13 @@ COMBINED = {
     "soft-contact cell (5 ms, dmax 0.99, noslip 10)": SOFT_CONTACT_CELL,
     "pad edges rounded 1 mm": "experiments/cells/pad-edges-1mm.toml",
     "pad edges rounded 2 mm": "experiments/cells/pad-edges-2mm.toml",
+    "real overlaps (impedance width 0.1 mm, object-object dmax 0.9975)": "experiments/cells/real-overlap.toml",
 }
 """Beyond half and double, read from their materials files: the cell before
 2026-12-15 (contacts twice as soft, an unconverged noslip pass; docs/mujoco.md,
 "Why the default changed"), and the pads' vertical edges rounded instead of
-square (a radius of 0 has no half or double; docs/mujoco.md, "The pads' edges")."""
+square (a radius of 0 has no half or double; docs/mujoco.md, "The pads' edges"),
+and contacts that sink as far as a real taped edge does ("Contact stiffness")."""
 
 
 def toml_of(doc: dict) -> str:
