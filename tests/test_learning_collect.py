@@ -208,3 +208,57 @@ def test_trainplus_with_data_trains_on_the_aggregate_and_records_it(toy_module, 
     assert w["policy"] == "on-policy" and w["scorer"] == "mognet-plus" and w["n_samples"] == 20
     with pytest.raises(DatasetError):
         train_plus(tmp_path / "a", tmp_path / "m3", ["gbt"], groups, with_data=(tmp_path / "missing",))
+
+
+def test_a_collection_records_its_cell_and_never_resumes_into_another(tmp_path):
+    """The MuJoCo cell's materials digest is part of every chunk's key and of
+    dataset.json: resuming a directory with another materials file is refused
+    before any scene runs, as a default-cell change would otherwise mix cells."""
+    from mogbench.backends.mujoco import materials
+    from mogbench.learning.dataset import DATASET_JSON
+
+    out = tmp_path / "d"
+    doc = collect_dataset("random", 1, out, max_per_scene=1, progress=lambda m: None)
+    assert doc["cell"] == materials.cell_digest() and "backend_options" not in doc
+    assert '"cell"' in next((out / "chunks").glob("*.json")).read_text()
+    stiff = tmp_path / "stiff.toml"
+    stiff.write_text("[materials.frictional.object-object]\ncontact_width_m = 0.0001\n")
+    before = (out / DATASET_JSON).read_bytes()
+    with pytest.raises(DatasetError, match="other settings"):
+        collect_dataset("random", 2, out, max_per_scene=1, progress=lambda m: None,
+                        backend_options={"materials": str(stiff)})
+    with pytest.raises(DatasetError, match="other settings"):  # the grip's settings are the cell's too
+        collect_dataset("random", 2, out, max_per_scene=1, progress=lambda m: None,
+                        backend_options={"grip_speed": 0.05})
+    with pytest.raises(ConfigError, match="grip_speed"):
+        collect_dataset("random", 2, tmp_path / "e", max_per_scene=1, progress=lambda m: None,
+                        backend_options={"grip_speed": 0.5})
+    assert (out / DATASET_JSON).read_bytes() == before and not (tmp_path / "e").exists()
+
+
+def test_collect_cli_refuses_cell_options_it_cannot_apply_and_writes_nothing(toy_module, tmp_path):
+    env = {**os.environ, "PYTHONPATH": f"{REPO}{os.pathsep}{toy_module}"}
+    for extra, message in ((["--backend", "toycell:make", "--grip-speed", "0.05"], "needs --backend mujoco"),
+                           (["--materials", str(tmp_path / "missing.toml")], "missing.toml"),
+                           (["--grip-force", "300"], "grip_force: expected a grip force in 20-235 N")):
+        out = tmp_path / "o"
+        p = subprocess.run([sys.executable, "-m", "mogbench", "collect", "--policy", "random", "--samples", "2",
+                            "-o", str(out), *extra], env=env, capture_output=True, text=True, timeout=120)
+        assert p.returncode == 2 and message in p.stderr, p.stderr
+        assert not out.exists(), extra
+
+
+def test_a_model_records_the_cell_its_data_came_from(toy_module, tmp_path):
+    import json
+
+    from mogbench.learning.dataset import DATASET_JSON
+    from mogbench.learning.training import train_from_dataset
+
+    collect_dataset("random", 40, tmp_path / "a", max_per_scene=4, backend="toycell:make", progress=lambda m: None)
+    doc = json.loads((tmp_path / "a" / DATASET_JSON).read_text())
+    assert "cell" not in doc  # another backend has no materials digest
+    doc["cell"] = "sha256:0123456789abcdef"
+    (tmp_path / "a" / DATASET_JSON).write_text(json.dumps(doc))
+    train_from_dataset(tmp_path / "a", tmp_path / "m", seed=0)
+    meta = json.loads((tmp_path / "m" / "model.json").read_text())
+    assert meta["training"]["dataset"]["cell"] == "sha256:0123456789abcdef"

@@ -40,6 +40,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", default="mujoco",
                    help="cell to collect in: mujoco (default), real, or module:factory")
     p.add_argument("--cell-config", default=None, metavar="FILE", help="real cell config (with --backend real)")
+    p.add_argument("--materials", default=None, metavar="FILE",
+                   help="mujoco backend: a materials file overriding the cell's contact pairs (docs/mujoco.md); "
+                   "recorded in the dataset as the cell's digest")
+    p.add_argument("--grip-force", type=float, default=None, help="mujoco backend: grip force [N] (default 60)")
+    p.add_argument("--grip-speed", type=float, default=None,
+                   help="mujoco backend: the gripper's closing speed [m/s], 0.02-0.15 (default 0.1)")
     p.add_argument("--max-per-scene", type=int, default=25, help="samples at most per scene before a new scene")
     p.add_argument("--conditions", default="parallel-jaw", metavar="READING",
                    help="reading of the necessary conditions that filter grasps: parallel-jaw (default) or paper "
@@ -52,7 +58,22 @@ def command_line(args: argparse.Namespace) -> str:
     return (f"python -m mogbench collect --policy {args.policy} --samples {args.samples} -o {args.out} "
             f"--first-seed {args.first_seed} --max-per-scene {args.max_per_scene} --backend {args.backend}"
             + (f" --conditions {args.conditions}" if args.conditions != "parallel-jaw" else "")
-            + (f" --scorer {args.scorer}" if args.scorer else ""))
+            + (f" --scorer {args.scorer}" if args.scorer else "")
+            + "".join(f" --{flag} {v}" for flag, v in (("materials", args.materials), ("grip-force", args.grip_force),
+                                                      ("grip-speed", args.grip_speed)) if v is not None))
+
+
+def backend_options(args: argparse.Namespace) -> dict | None:
+    """What the chosen backend is built with; the MuJoCo cell's options with another backend are an error."""
+    sim = {k: v for k, v in (("materials", args.materials), ("grip_force", args.grip_force),
+                             ("grip_speed", args.grip_speed)) if v is not None}
+    if sim and args.backend != "mujoco":
+        from mogbench.errors import ConfigError
+
+        raise ConfigError(f"--{next(iter(sim)).replace('_', '-')} sets the simulated cell; it needs --backend mujoco, "
+                          f"not {args.backend!r}")
+    opts = {**sim, **({"cell_config": args.cell_config} if args.cell_config else {})}
+    return opts or None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,6 +84,11 @@ def run(args: argparse.Namespace) -> int:
     from mogbench.planning.config import PlannerConfig, check_conditions
 
     config = PlannerConfig(conditions=check_conditions(args.conditions, "--conditions"))
+    options = backend_options(args)
+    if args.backend == "mujoco":  # refused before the progress display writes anything into --out
+        from mogbench.harness.backends import mujoco_options
+
+        mujoco_options(options or {})
     # One bar over the samples: a sample is one executed grasp, its objects in the box are cleared.
     display = Progress(args.samples, "samples", Path(args.out) / "collect.log", verbose=args.verbose)
 
@@ -77,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
                               executor=args.executor, ray_address=args.ray_address, first_seed=args.first_seed,
                               max_per_scene=args.max_per_scene, command=command_line(args), backend=args.backend,
                               config=config,
-                              backend_options={"cell_config": args.cell_config} if args.cell_config else None,
+                              backend_options=options,
                               progress=display.line, on_samples=on_samples, scorer=args.scorer)
     counts = doc["histogram"]["counts"]
     print(f"wrote {args.out}/dataset.npz: {doc['n_samples']} samples from {doc['n_scenes']} scenes "

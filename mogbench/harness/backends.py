@@ -43,6 +43,31 @@ def _materials_table(options: Mapping[str, object]):
     return materials.load_materials(str(options["materials"])) if options.get("materials") else None
 
 
+def mujoco_options(options: Mapping[str, object]):
+    """The MuJoCo backend's options checked: (materials table or None, grip
+    force [N], closing speed [m/s] or None for the default). A bad one is a
+    ConfigError naming the field, raised before any world is built."""
+    from mogbench.backends.mujoco import materials
+
+    unknown = set(options) - {"materials", "grip_force", "grip_speed"}
+    if unknown:
+        raise ConfigError("backend_options: the mujoco backend takes materials, grip_force and grip_speed, "
+                          f"not {sorted(unknown)}")
+    table = _materials_table(options)
+    force = options.get("grip_force", materials.GRIP_FORCE_N)
+    flo, fhi = ROBOTIQ_2F85.grip_force_range
+    if isinstance(force, bool) or not isinstance(force, int | float) or not flo <= force <= fhi:
+        raise ConfigError(f"backend_options.grip_force: expected a grip force in {flo:g}-{fhi:g} N "
+                          f"(the 2F-85's range), got {force!r}")
+    speed = options.get("grip_speed")
+    if speed is not None:
+        lo, hi = ROBOTIQ_2F85.speed_range
+        if isinstance(speed, bool) or not isinstance(speed, int | float) or not lo <= speed <= hi:
+            raise ConfigError(f"backend_options.grip_speed: expected a closing speed in {lo:g}-{hi:g} m/s "
+                              f"(the 2F-85's range), got {speed!r}")
+    return table, float(force), None if speed is None else float(speed)
+
+
 def make_backend(
     name: str,
     object_set: str,
@@ -55,26 +80,11 @@ def make_backend(
     options = dict(options or {})
     check_backend_name(name)
     if name == "mujoco":
-        from mogbench.backends.mujoco import materials
         from mogbench.backends.mujoco.backend import MujocoBackend
 
-        unknown = set(options) - {"materials", "grip_force", "grip_speed"}
-        if unknown:
-            raise ConfigError("backend_options: the mujoco backend takes materials, grip_force and grip_speed, "
-                              f"not {sorted(unknown)}")
-        table = _materials_table(options)
-        force = options.get("grip_force", materials.GRIP_FORCE_N)
-        if isinstance(force, bool) or not isinstance(force, int | float):
-            raise ConfigError(f"backend_options.grip_force: expected a number of newtons, got {force!r}")
-        speed = options.get("grip_speed")
-        if speed is not None:
-            lo, hi = ROBOTIQ_2F85.speed_range
-            if isinstance(speed, bool) or not isinstance(speed, int | float) or not lo <= speed <= hi:
-                raise ConfigError(f"backend_options.grip_speed: expected a closing speed in {lo:g}-{hi:g} m/s "
-                                  f"(the 2F-85's range), got {speed!r}")
+        table, force, speed = mujoco_options(options)
         return MujocoBackend(object_set, uncertainty, perception=perception, record=record,
-                             grip_force=float(force), materials_table=table,
-                             grip_speed=None if speed is None else float(speed))
+                             grip_force=force, materials_table=table, grip_speed=speed)
     if name == "real":
         try:
             from mogbench.backends.real import make_real_backend  # type: ignore[attr-defined]

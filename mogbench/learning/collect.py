@@ -79,6 +79,9 @@ class ChunkTask:
     """``on-policy``: the model whose planner chooses the grasps (a shipped name or a directory)."""
     scorer_sha256: str = ""
     """The model's content hash, so that a resumed collection cannot mix models."""
+    cell: str = ""
+    """The simulated cell's materials digest (``harness.backends.cell_identity``;
+    empty for other backends), so that a resumed collection cannot mix cells."""
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -98,6 +101,12 @@ class ChunkTask:
                "config": self.config.describe(), "object_set": self.object_set, "backend": self.backend}
         if self.scorer:  # only then: the keys of filtered and random chunks stay as they were
             key.update(scorer=self.scorer, scorer_sha256=self.scorer_sha256)
+        if self.cell:
+            key["cell"] = self.cell
+        # the grip's settings change the physics too; the materials file is the cell digest
+        grip = {k: v for k, v in self.backend_options if k in ("grip_force", "grip_speed")}
+        if grip:
+            key["grip"] = grip
         return key
 
 
@@ -246,6 +255,7 @@ def collect_dataset(
     content. ``progress`` gets a line per scene; ``on_samples(samples done,
     the scene's columns)`` is called after each scene (columns None for the
     chunks found on resume), for a progress display."""
+    from mogbench.harness.backends import cell_identity, mujoco_options
     from mogbench.harness.executors import run_tasks_indexed
 
     if isinstance(n_samples, bool) or not isinstance(n_samples, int | np.integer) or n_samples < 1:
@@ -255,9 +265,12 @@ def collect_dataset(
     out_dir = Path(out_dir)
     config = config or PlannerConfig()
     opts = tuple(sorted((backend_options or {}).items()))
+    if backend == "mujoco":  # a bad materials file or grip setting is refused before any scene runs
+        mujoco_options(dict(opts))
+    cell = cell_identity(backend, dict(opts)) or ""
     scorer_sha = model_sha256(scorer) if scorer else ""
     make = lambda seed: ChunkTask(policy, seed, max_per_scene, config, "frictional", backend, opts,  # noqa: E731
-                                  scorer, scorer_sha)
+                                  scorer, scorer_sha, cell)
     chunks: dict[int, dict[str, np.ndarray]] = {}
     t0 = time.perf_counter()
     collect_s = 0.0
@@ -318,6 +331,7 @@ def collect_dataset(
         "histogram": {"classes": list(range(len(hist))), "counts": hist},
         "scene_seeds": [used[0], used[-1]], "n_scenes": len(used), "max_per_scene": max_per_scene,
         "object_set": "frictional", "backend": backend, "planner_config": config.describe(), "conditions": config.conditions,
+        **({"cell": cell} if cell else {}), **({"backend_options": dict(opts)} if opts else {}),
         **({"scorer": scorer, "scorer_sha256": scorer_sha} if scorer else {}),
         "uncertainty": repr(_uncertainty()),
         "command": command, "sha256": sha,

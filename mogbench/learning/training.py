@@ -173,6 +173,7 @@ def train_from_dataset(
         "training": {
             "dataset": {"path": str(data_dir), "sha256": sha, "n_samples": int(len(y)),
                         "policy": ds_doc.get("policy"), "command": ds_doc.get("command"),
+                        **({"cell": ds_doc["cell"]} if ds_doc.get("cell") else {}),
                         "histogram": histogram(y)},
             "seed": seed, "test_fraction": test_fraction, "n_train": int(len(tr)), "n_test": int(len(te)),
             "hidden_layer_sizes": list(hidden_layer_sizes), "sklearn_params": "MLPClassifier defaults",
