@@ -240,7 +240,8 @@ def test_collect_cli_refuses_cell_options_it_cannot_apply_and_writes_nothing(toy
     env = {**os.environ, "PYTHONPATH": f"{REPO}{os.pathsep}{toy_module}"}
     for extra, message in ((["--backend", "toycell:make", "--grip-speed", "0.05"], "needs --backend mujoco"),
                            (["--materials", str(tmp_path / "missing.toml")], "missing.toml"),
-                           (["--grip-force", "300"], "grip_force: expected a grip force in 20-235 N")):
+                           (["--grip-force", "300"], "grip_force: expected a grip force in 20-235 N"),
+                           (["--policy", "on-policy", "--scorer", "no-such-model"], "no-such-model")):
         out = tmp_path / "o"
         p = subprocess.run([sys.executable, "-m", "mogbench", "collect", "--policy", "random", "--samples", "2",
                             "-o", str(out), *extra], env=env, capture_output=True, text=True, timeout=120)

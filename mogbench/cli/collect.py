@@ -5,6 +5,7 @@ interrupted run stopped. See docs/learning.md."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 HELP = "collect a self-supervised grasp dataset (filtered: MOG-Net, random: Rand-Net)"
 
@@ -77,20 +78,16 @@ def backend_options(args: argparse.Namespace) -> dict | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from mogbench.harness.progress import Progress
     from mogbench.learning.collect import collect_dataset
     from mogbench.planning.config import PlannerConfig, check_conditions
 
     config = PlannerConfig(conditions=check_conditions(args.conditions, "--conditions"))
     options = backend_options(args)
-    if args.backend == "mujoco":  # refused before the progress display writes anything into --out
-        from mogbench.harness.backends import mujoco_options
-
-        mujoco_options(options or {})
+    out = Path(args.out)
+    fresh = not out.exists()
     # One bar over the samples: a sample is one executed grasp, its objects in the box are cleared.
-    display = Progress(args.samples, "samples", Path(args.out) / "collect.log", verbose=args.verbose)
+    display = Progress(args.samples, "samples", out / "collect.log", verbose=args.verbose)
 
     def on_samples(done: int, columns) -> None:  # noqa: ANN001
         if columns is not None:
@@ -98,15 +95,30 @@ def run(args: argparse.Namespace) -> int:
                           len(columns["label"]), int(columns["n_in_box"].sum()))
         display.advance(max(0, done - display.bar.n))
 
-    with display:
-        doc = collect_dataset(args.policy, args.samples, Path(args.out), workers=args.workers,
-                              executor=args.executor, ray_address=args.ray_address, first_seed=args.first_seed,
-                              max_per_scene=args.max_per_scene, command=command_line(args), backend=args.backend,
-                              config=config,
-                              backend_options=options,
-                              progress=display.line, on_samples=on_samples, scorer=args.scorer)
+    try:
+        with display:
+            doc = collect_dataset(args.policy, args.samples, out, workers=args.workers,
+                                  executor=args.executor, ray_address=args.ray_address, first_seed=args.first_seed,
+                                  max_per_scene=args.max_per_scene, command=command_line(args), backend=args.backend,
+                                  config=config,
+                                  backend_options=options,
+                                  progress=display.line, on_samples=on_samples, scorer=args.scorer)
+    except BaseException:
+        if fresh and not any(out.glob("chunks/*.npz")):  # a refused or failed start leaves nothing behind
+            _remove_empty_start(out)
+        raise
     counts = doc["histogram"]["counts"]
     print(f"wrote {args.out}/dataset.npz: {doc['n_samples']} samples from {doc['n_scenes']} scenes "
           f"(seeds {doc['scene_seeds'][0]}-{doc['scene_seeds'][1]}) in {doc['wall_time_s']:.0f} s")
     print("class histogram (objects grasped: samples)  " + "  ".join(f"{c}: {n}" for c, n in enumerate(counts)))
     return 0
+
+
+def _remove_empty_start(out: Path) -> None:
+    """What a start that collected nothing wrote into a new ``--out``: its log and empty directories."""
+    (out / "collect.log").unlink(missing_ok=True)
+    for d in (out / "chunks", out):
+        try:
+            d.rmdir()
+        except OSError:
+            pass
