@@ -15,23 +15,22 @@ import argparse
 
 import numpy as np
 
-from mogbench.backends.base import Uncertainty
 from mogbench.backends.mujoco.backend import MujocoBackend
-from mogbench.backends.mujoco.materials import load_materials
 from mogbench.backends.mujoco.watcher import PickWatcher
-from mogbench.grasp import Grasp
 from mogbench.validation.bench import row_trial
 from mogbench.validation.friction import geom_classes
-from mogbench.validation.trials import PAPER_CONTROL_NOISE, ROW_XY, draw_scene
+from mogbench.validation.trials import execute_row_trial
 
 
 class EndOfClosing(PickWatcher):
-    """Reads the contacts once, when the first closing phase ends."""
+    """Reads the contacts once, when the first closing phase ends; watches the
+    backend's cell from construction on."""
 
     def __init__(self, backend: MujocoBackend) -> None:
         self.b = backend
         self.classes = geom_classes(backend.model, backend.h.object_geom_to_id)
         self.pairs: dict[tuple, list] = {}
+        backend.cell.watch(self)
 
     def end(self, phase, d, completed) -> None:
         if phase != "closing" or self.pairs:
@@ -56,19 +55,8 @@ def main() -> None:
     p.add_argument("trial", type=int)
     p.add_argument("materials", nargs="?", default=None)
     args = p.parse_args()
-    t = row_trial(args.row, args.trial)
-    rng = np.random.default_rng(t.seed)  # the draw, noise and grasp of the suite's own trial
-    scene = draw_scene(t.layout, rng if t.jitter else None)
-    b = MujocoBackend(object_set=t.object_set, grip_force=t.grip_force,
-                      materials_table=load_materials(args.materials) if args.materials else None,
-                      uncertainty=PAPER_CONTROL_NOISE if t.control_noise else Uncertainty.none())
-    try:
-        b.reset(scene, rng)
-        w = EndOfClosing(b)
-        b.cell.watch(w)
-        out = b.execute(Grasp(ROW_XY[0], ROW_XY[1], 0.0))
-    finally:
-        b.close()
+    t = row_trial(args.row, args.trial, materials=args.materials)
+    out, w = execute_row_trial(t, EndOfClosing)  # the draw, noise and grasp of the suite's own trial
     for key, cs in sorted(w.pairs.items(), key=str):
         tangent = np.cross(cs[0][1], [0.0, 0.0, 1.0])
         tangent /= max(float(np.linalg.norm(tangent)), 1e-9)

@@ -338,29 +338,16 @@ def explain(path: str | Path, attempt: int, period_s: float = SAMPLE_PERIOD_S) -
 def explain_trial(trial, period_s: float = SAMPLE_PERIOD_S) -> Explanation:
     """One ``bench holds`` row trial (``trials.Trial``) run again and watched:
     the same draw, control noise and grasp as ``trials.run_trial``'s."""
-    from mogbench.backends.base import Uncertainty
-    from mogbench.backends.mujoco.backend import MujocoBackend
-    from mogbench.backends.mujoco.materials import load_materials
-    from mogbench.grasp import Grasp
-
-    from .trials import PAPER_CONTROL_NOISE, ROW_XY, draw_scene
+    from .trials import execute_row_trial
 
     if trial.push_factor is not None:
         raise ConfigError(f"{trial.config}: a pushed square has no pick cycle to explain")
-    rng = np.random.default_rng(trial.seed)
-    scene = draw_scene(trial.layout, rng if trial.jitter else None)
-    watcher = AttemptWatcher(0, period_s, follow=tuple(o.id for o in scene.objects))
-    table = load_materials(trial.materials) if trial.materials else None
-    backend = MujocoBackend(object_set=trial.object_set, grip_force=trial.grip_force, materials_table=table,
-                            uncertainty=PAPER_CONTROL_NOISE if trial.control_noise else Uncertainty.none(),
-                            grip_speed=trial.grip_speed)
+    row = tuple(range(trial.layout.k))  # draw_scene numbers the row's prisms 0..k-1
+    watcher = AttemptWatcher(0, period_s, follow=row)
     try:
-        backend.reset(scene, rng)
-        watcher.install(backend)
-        out = backend.execute(Grasp(ROW_XY[0], ROW_XY[1], 0.0))
-        watcher.uninstall()
+        out, _ = execute_row_trial(trial, watcher.install)
     finally:
-        backend.close()
-    recorded = {"outcome": out.to_json(), "plan": {"group": [o.id for o in scene.objects]}}
+        watcher.uninstall()
+    recorded = {"outcome": out.to_json(), "plan": {"group": list(row)}}
     return Explanation(f"{trial.config}, trial {trial.index}", 0, recorded, tuple(watcher.samples),
                        reproduced=False)

@@ -12,6 +12,7 @@ import math
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeVar
 
 import mujoco
 import numpy as np
@@ -23,6 +24,12 @@ from mogbench.scene.format import Scene, SceneObject, check_no_overlaps
 
 from .friction import ConeUsage, contact_cone_usage, contact_creep, contact_depth_mm, contact_mu, geom_classes
 from .rows import MAX_GAP_M, MAX_W_OFFSET_M, MAX_YAW_OFFSET_RAD, RowLayout, place
+
+if TYPE_CHECKING:
+    from mogbench.backends.base import Outcome
+    from mogbench.backends.mujoco.backend import MujocoBackend
+
+W = TypeVar("W")
 
 ROW_XY = (0.0, 0.0)
 """Where rows are drawn: the workspace centre, well inside the UR5's reach."""
@@ -156,26 +163,34 @@ def draw_scene(layout: RowLayout, rng: np.random.Generator | None) -> Scene:
     return scene
 
 
-def run_trial(t: Trial) -> dict:
+def execute_row_trial(t: Trial, before_grasp: Callable[[MujocoBackend], W]) -> tuple[Outcome, W]:
+    """Trial ``t``'s pick as the suite runs it: the row drawn from the trial's
+    generator (jittered as the trial says), the cell of its materials, grip
+    force and speed, the paper's control noise if the trial has it, and one
+    grasp at the row's centre. ``before_grasp(backend)`` runs after the reset,
+    to install what watches the pick (a ``PickWatcher`` watches from then on);
+    returns the Outcome and what ``before_grasp`` returned. The backend is closed."""
     from mogbench.backends.mujoco.backend import MujocoBackend
-
-    if t.push_factor is not None:
-        return run_push_trial(t)
+    from mogbench.backends.mujoco.materials import load_materials
 
     rng = np.random.default_rng(t.seed)
     scene = draw_scene(t.layout, rng if t.jitter else None)
     noise = PAPER_CONTROL_NOISE if t.control_noise else Uncertainty.none()
-    from mogbench.backends.mujoco.materials import load_materials
-
     table = load_materials(t.materials) if t.materials else None
     backend = MujocoBackend(object_set=t.object_set, uncertainty=noise, grip_force=t.grip_force, materials_table=table,
                             grip_speed=t.grip_speed)
     try:
         backend.reset(scene, rng)
-        probe = PickProbe(backend)
-        out = backend.execute(Grasp(ROW_XY[0], ROW_XY[1], 0.0))
+        watching = before_grasp(backend)
+        return backend.execute(Grasp(ROW_XY[0], ROW_XY[1], 0.0)), watching
     finally:
         backend.close()
+
+
+def run_trial(t: Trial) -> dict:
+    if t.push_factor is not None:
+        return run_push_trial(t)
+    out, probe = execute_row_trial(t, PickProbe)
     return {
         "config": t.config,
         "index": t.index,
