@@ -100,16 +100,17 @@ def test_a_lab_s_materials_file_overrides_the_defaults(tmp_path):
 def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetration(tmp_path):
     """Each pair class's time constant, impedance and impedance width reach
     data.contact; a softer pair overlaps more under the same squeeze, and a
-    pair whose impedance reaches dmax at a shallower depth overlaps less."""
+    pair whose impedance reaches dmax at a greater depth (the 1 mm of the cell
+    until 2026-12-23) overlaps more."""
     from mogbench.validation.friction import contact_depth_mm, geom_classes
 
-    soft, narrow = tmp_path / "soft.toml", tmp_path / "narrow.toml"
+    soft, wide = tmp_path / "soft.toml", tmp_path / "wide.toml"
     soft.write_text("[materials.frictional.object-object]\ncontact_timeconst_s = 0.005\ncontact_dmax = 0.99\n"
                     "[materials.frictional.pad-object]\ncontact_timeconst_s = 0.004\n")
-    narrow.write_text("[materials.frictional.object-object]\ncontact_width_m = 0.0001\n")
+    wide.write_text("[materials.frictional.object-object]\ncontact_width_m = 0.001\n")
     depth, used = {}, {}
     for name, cell in (("default", None), ("soft", materials.load_materials(soft)),
-                       ("narrow", materials.load_materials(narrow))):
+                       ("wide", materials.load_materials(wide))):
         b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=cell)
         b.reset(Scene((square(0, CX - 0.015, mass=0.006), square(1, CX + 0.015, mass=0.006))), np.random.default_rng(0))
         classes = geom_classes(b.model, b.h.object_geom_to_id)
@@ -135,15 +136,16 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
         b.cell.watch(Squeeze())
         run_pick_cycle(b.cell, Grasp(CX, CY, 0.0))
         depth[name], used[name] = probe_depth, seen
-    assert used["default"] == {"object-object": {((0.0025, 1.0), 0.995, 0.001)},
-                               "pad-object": {((0.0025, 1.0), 0.995, 0.001)}}
-    assert used["soft"] == {"object-object": {((0.005, 1.0), 0.99, 0.001)}, "pad-object": {((0.004, 1.0), 0.995, 0.001)}}
-    assert used["narrow"] == {"object-object": {((0.0025, 1.0), 0.995, 0.0001)},
-                              "pad-object": {((0.0025, 1.0), 0.995, 0.001)}}
+    assert used["default"] == {"object-object": {((0.0025, 1.0), 0.9975, 0.0001)},
+                               "pad-object": {((0.0025, 1.0), 0.995, 0.0001)}}
+    assert used["soft"] == {"object-object": {((0.005, 1.0), 0.99, 0.0001)},
+                            "pad-object": {((0.004, 1.0), 0.995, 0.0001)}}
+    assert used["wide"] == {"object-object": {((0.0025, 1.0), 0.9975, 0.001)},
+                            "pad-object": {((0.0025, 1.0), 0.995, 0.0001)}}
     for k in ("object-object", "pad-object"):
         assert depth["default"][k] < 0.8 * depth["soft"][k], (k, depth)
-    assert depth["narrow"]["object-object"] < 0.7 * depth["default"]["object-object"], depth
-    assert depth["narrow"]["pad-object"] == pytest.approx(depth["default"]["pad-object"], rel=0.2), depth
+    assert depth["wide"]["object-object"] > 1.4 * depth["default"]["object-object"], depth
+    assert depth["wide"]["pad-object"] == pytest.approx(depth["default"]["pad-object"], rel=0.2), depth
 
 
 @pytest.mark.parametrize(

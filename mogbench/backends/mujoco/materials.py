@@ -59,30 +59,35 @@ scale on which a soft contact removes a penetration. 2.5 ms, as stiff as the
 two steps)."""
 CONTACT_DMAX = 0.995
 """MuJoCo's contact impedance at depth (solimp[1]): the share of the force
-the contact carries rigidly. Penetration at a given force scales with
-(1 - impedance) * timeconst^2 / mass. A real taped edge sinks ~0.1-0.25 mm into
-tape and rubber pads take ~0.2-0.5 mm (docs/mujoco.md, "Contact stiffness");
-with 2.5 ms and 0.995, 6-24 g prisms squeezed at 60 N overlap their
-neighbours by 0.74 mm (median) and the pads by 0.63 mm (`bench holds`,
-"deepest contact penetration"): softer than real, because the impedance only
-reaches dmax at the depth CONTACT_SOLIMP_WIDTH_M. The cell before 2026-12-15
-used 5 ms and 0.99 (2.1 mm and 1.3 mm: experiments/cells/soft-contacts.toml
+the contact carries rigidly, for the pads and the table. Penetration at a
+given force scales with (1 - impedance) * timeconst^2 / mass. A real taped
+edge sinks ~0.1-0.25 mm into tape and rubber pads take ~0.2-0.5 mm
+(docs/mujoco.md, "Contact stiffness"); with 2.5 ms, 0.995 and the impedance
+at full strength from 0.1 mm (CONTACT_SOLIMP_WIDTH_M), prisms squeezed at
+60 N sink 0.18 mm into the pads (median, `bench holds`). The cell before
+2026-12-15 used 5 ms and 0.99 (experiments/cells/soft-contacts.toml
 reproduces it). A materials file may set both per pair class."""
+OBJECT_OBJECT_DMAX = 0.9975
+"""The impedance at depth between two prisms: tape on tape over acrylic on
+both sides, so each contact has the two prisms' masses (6-24 g) where a pad
+contact has the arm's; at 0.995 they sank 0.3 mm into each other at 60 N,
+at 0.9975 0.17 mm (median), inside the 0.1-0.25 mm a taped edge sinks."""
 CONTACT_SOLIMP_D0 = 0.95
 """The impedance at first touch (solimp[0]): softer than at depth, so that a
 contact forms without an impulse."""
-CONTACT_SOLIMP_WIDTH_M = 0.001
+CONTACT_SOLIMP_WIDTH_M = 0.0001
 """The depth over which the impedance rises from CONTACT_SOLIMP_D0 to dmax
 (solimp[2]; MuJoCo's default midpoint 0.5 and power 2 shape the rise). It,
 not dmax, sets how far a squeezed prism sinks: a contact settles where
-(1 - impedance(depth)) * timeconst^2 * force / mass equals the depth, and
-with a 1 mm rise the impedance at 0.7 mm is still ~0.99. So it is the depth
-at which the modelled contact becomes as stiff as it gets, and the real
-counterpart is how far a taped edge sinks before the acrylic under the tape
-carries the load: ~0.1-0.25 mm (the tape is 0.25 mm thick). A materials file
-may set it per pair class (``contact_width_m``); docs/mujoco.md, "Contact
-stiffness", has what 0.1 mm does. The default stays 1 mm, the cell every
-committed figure was made in."""
+(1 - impedance(depth)) * timeconst^2 * force / mass equals the depth. So it is
+the depth at which the modelled contact becomes as stiff as it gets, and the
+real counterpart is how far a taped edge sinks before the acrylic under the
+tape carries the load: ~0.1-0.25 mm (the tape is 0.25 mm thick); 0.1 mm, the
+low end. Until 2026-12-23 it was 1 mm, a value with no source, at which the
+impedance at 0.7 mm is still ~0.99 and prisms squeezed at 60 N overlapped
+0.74 mm, the pads 0.63 mm (experiments/cells/impedance-width-1mm.toml
+reproduces that cell; docs/mujoco.md, "Why the default changed (2026-12-23)").
+A materials file may set it per pair class (``contact_width_m``)."""
 TIMECONST_RANGE_S = (0.002, 0.05)
 """2 ms is twice the 1 ms grasp step: MuJoCo raises shorter ones to that anyway."""
 DMAX_RANGE = (0.95, 0.9999)
@@ -147,7 +152,7 @@ class ObjectSetMaterials:
 FRICTIONAL = ObjectSetMaterials(
     "frictional",
     object_object=PairMaterial(
-        0.5, 0.0005,
+        0.5, 0.0005, contact_dmax=OBJECT_OBJECT_DMAX, source=
         "mu: the paper's value for the taped set (Sec. VII-A (iii)); the planner's lower bound taken as the "
         "true value, the conservative choice. Patch: clear grip tape (~0.25 mm) wrapped round a laser-cut "
         "edge gives an edge radius of ~0.5 mm; a Hertz line contact of that radius on the tape's polymer "
@@ -170,7 +175,7 @@ FRICTIONAL = ObjectSetMaterials(
 LOW_FRICTION = ObjectSetMaterials(
     "low-friction",
     object_object=PairMaterial(
-        0.1, 0.00002,
+        0.1, 0.00002, contact_dmax=OBJECT_OBJECT_DMAX, source=
         "mu: bare acrylic; the paper plans with mu = 0.01 but never states the true value: 0.1 is above "
         "that lower bound, gives a friction cone of only 5.7 deg (grasps that need friction between "
         "objects fail) and stays clear of MuJoCo's soft-contact creep below ~0.05. Patch: a bare laser-cut "
