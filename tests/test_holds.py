@@ -170,7 +170,10 @@ def test_tiny_bench_run_structure_and_squares_hold(tmp_path):
     assert f["rows_peak_speed_closing_m_s"]["n"] == 2
     # the squeeze's deepest penetration, per pair class the squares made (read from data.contact)
     assert set(f["rows_contact_depth_mm"]) >= {"object-object", "pad-object"}
-    assert all(0 < d["p50"] <= d["max"] < 10 for d in f["rows_contact_depth_mm"].values())
+    depth = f["rows_contact_depth_mm"]
+    assert all(0 < depth[k]["p50"] <= depth[k]["max"] < 1 for k in ("object-object", "pad-object")), depth
+    # resting on the table carries only the prisms' weight: next to no overlap
+    assert all(0 <= d["p50"] <= d["max"] < 1 for d in depth.values()), depth
     assert "| face-to-face 4-gon k=2 |" in md.read_text()
     # the cone usage of the most loaded contacts, read at the end of the squeeze and of the lift
     cone = f["rows_friction_cone"]

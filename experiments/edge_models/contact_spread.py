@@ -3,10 +3,10 @@ per touching pair (prism-prism, pad-prism), how many contact points MuJoCo
 made, how far apart they are across the contact (along the horizontal tangent)
 and along the height, and the deepest overlap. A face-to-face contact shows
 points several mm apart across the face; a vertex on a face, two points along
-the edge at one place across it (docs/mujoco.md, "The impedance's width").
+the edge at one place across it (docs/mujoco.md, "Why the default changed (2026-12-23)").
 
-    python experiments/edge_models/contact_spread.py "vertex-to-face 6-gon k=3" 1
-    python experiments/edge_models/contact_spread.py "vertex-to-face 6-gon k=3" 1 experiments/cells/real-overlap.toml
+    python experiments/edge_models/contact_spread.py "vertex-to-face 6-gon k=3" 1    # the current cell
+    python experiments/edge_models/contact_spread.py "vertex-to-face 6-gon k=3" 1 experiments/cells/impedance-width-1mm.toml
 """
 
 from __future__ import annotations

@@ -47,7 +47,7 @@ def contact_scaled(timeconst_factor: float = 1.0, softness_factor: float = 1.0, 
             pair = mats.pair(pc)
             values = {"contact_timeconst_s": pair.contact_timeconst_s * timeconst_factor,
                       "contact_dmax": 1.0 - (1.0 - pair.contact_dmax) * softness_factor}
-            if width_factor != 1.0:  # the files of the variants measured before the width could be set stay as they were
+            if width_factor != 1.0:  # written only when scaled: the files of the variants measured before it was settable stay as they were
                 values["contact_width_m"] = pair.contact_width_m * width_factor
             doc.setdefault(name, {})[pc] = values
     return doc
@@ -71,12 +71,15 @@ COMBINED = {
     "pad edges rounded 1 mm": "experiments/cells/pad-edges-1mm.toml",
     "pad edges rounded 2 mm": "experiments/cells/pad-edges-2mm.toml",
     "real overlaps (impedance width 0.1 mm, object-object dmax 0.9975)": "experiments/cells/real-overlap.toml",
+    "1 mm cell (impedance width 1 mm, object-object dmax 0.995)": "experiments/cells/impedance-width-1mm.toml",
 }
 """Beyond half and double, read from their materials files: the cell before
 2026-12-15 (contacts twice as soft, an unconverged noslip pass; docs/mujoco.md,
-"Why the default changed"), and the pads' vertical edges rounded instead of
-square (a radius of 0 has no half or double; docs/mujoco.md, "The pads' edges"),
-and contacts that sink as far as a real taped edge does ("Contact stiffness")."""
+"Why the default changed (2026-12-15)"), the pads' vertical edges rounded
+instead of square (a radius of 0 has no half or double; docs/mujoco.md, "The
+pads' edges"), contacts that sink as far as a real taped edge does (the default
+since 2026-12-23, so that file is the defaults in today's cell) and the cell
+before that ("Why the default changed (2026-12-23)")."""
 
 
 def toml_of(doc: dict) -> str:
