@@ -42,3 +42,18 @@ def write_text_atomic(path: Path, text: str) -> None:
 
 def write_json_atomic(path: Path, obj: object) -> None:
     write_text_atomic(path, json.dumps(obj, indent=1, sort_keys=False) + "\n")
+
+
+def remove_start(out: Path, files) -> None:  # noqa: ANN001
+    """Undo what a start that produced nothing wrote into a new directory
+    ``out``: unlink ``files`` (paths; missing ones are fine), then remove every
+    directory under ``out``, and ``out`` itself, that is left empty, deepest
+    first. Anything else stays: a directory holding a file is kept."""
+    for f in files:
+        Path(f).unlink(missing_ok=True)
+    out = Path(out)
+    for d in sorted((p for p in out.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)) + [out]:
+        try:
+            d.rmdir()
+        except OSError:
+            pass

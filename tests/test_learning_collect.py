@@ -221,12 +221,12 @@ def test_a_collection_records_its_cell_and_never_resumes_into_another(tmp_path):
     doc = collect_dataset("random", 1, out, max_per_scene=1, progress=lambda m: None)
     assert doc["cell"] == materials.cell_digest() and "backend_options" not in doc
     assert '"cell"' in next((out / "chunks").glob("*.json")).read_text()
-    stiff = tmp_path / "wide.toml"  # the impedance width of the cell until 2026-12-23
-    stiff.write_text("[materials.frictional.object-object]\ncontact_width_m = 0.001\n")
+    wide = tmp_path / "wide.toml"  # the impedance width of the cell until 2026-12-23
+    wide.write_text("[materials.frictional.object-object]\ncontact_width_m = 0.001\n")
     before = (out / DATASET_JSON).read_bytes()
     with pytest.raises(DatasetError, match="other settings"):
         collect_dataset("random", 2, out, max_per_scene=1, progress=lambda m: None,
-                        backend_options={"materials": str(stiff)})
+                        backend_options={"materials": str(wide)})
     with pytest.raises(DatasetError, match="other settings"):  # the grip's settings are the cell's too
         collect_dataset("random", 2, out, max_per_scene=1, progress=lambda m: None,
                         backend_options={"grip_speed": 0.05})

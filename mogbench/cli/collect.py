@@ -105,7 +105,9 @@ def run(args: argparse.Namespace) -> int:
                                   progress=display.line, on_samples=on_samples, scorer=args.scorer)
     except BaseException:
         if fresh and not any(out.glob("chunks/*.npz")):  # a refused or failed start leaves nothing behind
-            _remove_empty_start(out)
+            from mogbench.io import remove_start
+
+            remove_start(out, [out / "collect.log"])
         raise
     counts = doc["histogram"]["counts"]
     print(f"wrote {args.out}/dataset.npz: {doc['n_samples']} samples from {doc['n_scenes']} scenes "
@@ -113,12 +115,3 @@ def run(args: argparse.Namespace) -> int:
     print("class histogram (objects grasped: samples)  " + "  ".join(f"{c}: {n}" for c, n in enumerate(counts)))
     return 0
 
-
-def _remove_empty_start(out: Path) -> None:
-    """What a start that collected nothing wrote into a new ``--out``: its log and empty directories."""
-    (out / "collect.log").unlink(missing_ok=True)
-    for d in (out / "chunks", out):
-        try:
-            d.rmdir()
-        except OSError:
-            pass

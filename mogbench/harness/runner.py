@@ -14,7 +14,7 @@ from mogbench.harness.episode import EpisodeSpec, run_episode
 from mogbench.harness.executors import resolve_executor, run_tasks_indexed
 from mogbench.harness.experiment import Experiment
 from mogbench.harness.results import MANIFEST, ResultsDir, run_options
-from mogbench.io import write_text_atomic
+from mogbench.io import remove_start, write_text_atomic
 
 Log = Callable[[str], None]
 
@@ -97,15 +97,8 @@ def _remove_if_empty(out: Path) -> None:
     dry_log = out / DRY_RUN_LOG
     if dry_log.exists() and dry_log.stat().st_size > 0:
         return  # a dry run that got as far as planning waypoints: its log is what it is for
-    dry_log.unlink(missing_ok=True)
-    (out / RUN_LOG).unlink(missing_ok=True)  # the progress log of a run that never ran an episode
-    for manifest in out.rglob(MANIFEST):
-        manifest.unlink(missing_ok=True)
-    for d in sorted((p for p in out.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)) + [out]:
-        try:
-            d.rmdir()
-        except OSError:
-            pass
+    # the progress log of a run that never ran an episode, and its methods' manifests
+    remove_start(out, [dry_log, out / RUN_LOG, *out.rglob(MANIFEST)])
 
 
 def _dry_run(exp: Experiment, out: Path, log: Log) -> list[dict]:
