@@ -1,11 +1,13 @@
 """Atomic file writes: write to a temporary file beside the target, fsync,
-then rename, so an interrupted run never leaves a half-written file."""
+then rename, so an interrupted run never leaves a half-written file. And the
+converse for a start that produced nothing: remove what it wrote."""
 
 from __future__ import annotations
 
 import json
 import os
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 
@@ -44,7 +46,7 @@ def write_json_atomic(path: Path, obj: object) -> None:
     write_text_atomic(path, json.dumps(obj, indent=1, sort_keys=False) + "\n")
 
 
-def remove_start(out: Path, files) -> None:  # noqa: ANN001
+def remove_start(out: Path, files: Iterable[str | Path]) -> None:
     """Undo what a start that produced nothing wrote into a new directory
     ``out``: unlink ``files`` (paths; missing ones are fine), then remove every
     directory under ``out``, and ``out`` itself, that is left empty, deepest
