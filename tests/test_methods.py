@@ -58,6 +58,27 @@ def test_sim_predictor_lifts_what_is_between_the_jaws_only():
     assert 2 not in p.bodies  # far objects are not modelled
 
 
+def test_sim_predictor_contacts_are_its_own_not_the_cells():
+    from mogbench.backends.mujoco import materials as M
+    from mogbench.methods.sim_predictor import SIM_MU, SimPredictor, sim_contacts
+
+    want = sim_contacts()
+    assert (want.mu, want.edge_patch_m, want.condim) == (SIM_MU, 0.0, 3)
+    # one stiffness for every pair: the cell's pad and table default, not its stiffer object-object value
+    assert want.contact_dmax == M.CONTACT_DMAX != M.OBJECT_OBJECT_DMAX
+    m = SimPredictor(_pair_state(), (0, 1)).model
+    objects = [g for g in range(m.ngeom) if m.geom_priority[g] == M.OBJECT_PRIORITY]
+    assert len(objects) == 2
+    others = [g for g in range(m.ngeom) if g not in objects and m.geom_contype[g] + m.geom_conaffinity[g] > 0]
+    # the objects outrank every surface they can touch, so their values decide each pair
+    assert max(m.geom_priority[g] for g in others) < M.OBJECT_PRIORITY
+    for g in objects:
+        assert tuple(m.geom_friction[g]) == pytest.approx(want.friction)
+        assert tuple(m.geom_solref[g]) == pytest.approx(want.solref)
+        assert tuple(m.geom_solimp[g]) == pytest.approx(want.solimp)
+        assert m.geom_condim[g] == want.condim
+
+
 def test_frictionless_mog_plans_from_the_observed_state_and_records_its_rollouts():
     plan = get_method("frictionless-mog").make_planner().plan(_pair_state(), np.random.default_rng(0))
     assert plan.grasp is not None and plan.group == (0, 1)

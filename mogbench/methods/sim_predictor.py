@@ -10,6 +10,11 @@ density (``add_prisms`` defaults), the friction the planner believes in, and
 the 2F-85's geometry from ``mogbench.gripper``. No arm, no box, no true state.
 Only objects near the group are modelled: farther ones cannot touch the jaws
 during a close-and-lift.
+
+Its contacts are its own too (``SIM_CONTACTS``), not the cell's materials:
+the planner knows neither the true state nor the pair frictions and contact
+stiffnesses that a materials file (``--materials``) gives the world it is
+tested in, so changing the cell changes what its plans meet, not the plans.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mogbench.backends.mujoco.materials import CONTACT_DMAX, CONTACT_SOLIMP_WIDTH_M, CONTACT_TIMECONST_S, PairMaterial
 from mogbench.gripper import ROBOTIQ_2F85, GripperSpec
 from mogbench.state import State
 
@@ -27,6 +33,24 @@ SIM_MU = 0.05
 objects; 0.05 is as low as MuJoCo's soft contacts hold a lifted prism without
 creeping (see backends.mujoco.materials), so the model stays close to that
 assumption while still able to lift what is squeezed between the pads."""
+
+SIM_CONTACT_SOURCE = ("the planner's frictionless-world model (Frictionless MOG, ISRR 2022): "
+                      "no edge patch, the cell's default contact stiffness for every pair")
+
+
+def sim_contacts(mu: float = SIM_MU) -> PairMaterial:
+    """Every contact of the rollout model (the objects carry the highest
+    priority there, so their values decide each pair): sliding friction
+    ``mu``, no edge patch (a frictionless world has no torsional or rolling
+    resistance either), and one contact stiffness for all pairs, the cell's
+    defaults for pads and table (time constant, dmax 0.995 and impedance
+    width). The cell gives object-object pairs dmax 0.9975 because two taped
+    prisms have less mass to sink into each other than a pad has
+    (``materials.OBJECT_OBJECT_DMAX``); the planner's model keeps the one
+    value (docs/baselines.md measures what the other would change)."""
+    return PairMaterial(mu, 0.0, source=SIM_CONTACT_SOURCE, contact_timeconst_s=CONTACT_TIMECONST_S,
+                        contact_dmax=CONTACT_DMAX, contact_width_m=CONTACT_SOLIMP_WIDTH_M)
+
 
 GRIP_FORCE_N = 60.0
 """The gripper's force setting (the same moderate setting the cell uses)."""
@@ -83,7 +107,7 @@ class SimPredictor:
         floor.type = mujoco.mjtGeom.mjGEOM_PLANE
         floor.size = [1.0, 1.0, 0.01]
         floor.contype, floor.conaffinity = 1, 2  # objects only: the pads hover above it
-        self.bodies = add_prisms(spec, near, mu, asleep=False)
+        self.bodies = add_prisms(spec, near, sim_contacts(mu), asleep=False)
         self._add_gripper(spec, gripper)
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
