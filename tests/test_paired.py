@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mogbench.errors import ResultsError
-from mogbench.harness.paired import compare, ordering, paired_difference, paired_markdown, paired_table
+from mogbench.harness.paired import all_pairs, compare, holm, ordering, paired_difference, paired_markdown, paired_table
 
 
 def _summary(method: str, values: dict[str, list[float]], label: str | None = None) -> dict:
@@ -82,11 +82,46 @@ def test_table_and_ordering():
     order, sep = ordering([s, r, m], "picks_per_hour")
     assert order == ["mognet", "randnet", "sog"]  # means 11.5, 11.425, 6.625
     assert {(p.a, p.b) for p in sep} == {("mognet", "sog"), ("randnet", "sog")}
+    # the ordering's pairs carry Holm's p over all three pairs of the order
+    ranked = sorted([s, r, m], key=lambda x: order.index(x["method"]))
+    every = all_pairs(ranked, "picks_per_hour")
+    adjusted = dict(zip([(p.a, p.b) for p in every], holm([p.p_value for p in every]), strict=True))
+    assert all(p.p_holm == pytest.approx(adjusted[(p.a, p.b)]) for p in sep)
     md = paired_markdown([m, s, r])
     assert "| MOG-Net − SOG | PPH | 4 | +4.9 |" in md
     assert "Ordering by PPH: MOG-Net > Rand > SOG" in md
     with pytest.raises(ResultsError, match="no run of it"):
         paired_table([s, r])
+
+
+def test_holm_by_hand():
+    # sorted 0.01, 0.03, 0.04 of m = 3: 3 x 0.01 = 0.03; 2 x 0.03 = 0.06; 1 x 0.04 = 0.04 -> kept at 0.06 (step-down)
+    assert holm([0.04, 0.01, 0.03]) == pytest.approx((0.06, 0.03, 0.06))
+    assert holm([0.5, 0.6]) == pytest.approx((1.0, 1.0))  # capped at 1
+    assert holm([0.02]) == (0.02,)  # one comparison: nothing to adjust
+    assert holm([]) == ()
+    with pytest.raises(ResultsError, match="p-values"):
+        holm([0.1, float("nan")])
+    with pytest.raises(ResultsError, match="p-values"):
+        holm([1.5])
+
+
+def test_table_adjusts_each_metric_over_its_own_comparisons():
+    m = _summary("mognet", {"picks_per_hour": [10, 11, 12, 13], "success_rate": [50, 60, 70, 80]}, "MOG-Net")
+    s = _summary("sog", {"picks_per_hour": [5, 6, 7, 8.5], "success_rate": [50, 61, 69, 80]}, "SOG")
+    r = _summary("randnet", {"picks_per_hour": [10, 11.5, 11, 13.2], "success_rate": [40, 50, 60, 70]}, "Rand")
+    diffs = paired_table([m, s, r])
+    for metric in ("picks_per_hour", "success_rate"):
+        family = [d for d in diffs if d.metric == metric]
+        assert [d.p_holm for d in family] == pytest.approx(list(holm([d.p_value for d in family])))
+        assert all(d.p_holm >= d.p_value for d in family)
+    # a comparison on its own is not adjusted; in a table of one comparison per metric Holm's p is the t test's
+    assert compare(m, s, "picks_per_hour").p_holm is None
+    assert all(d.p_holm == d.p_value for d in paired_table([m, s]))
+    md = paired_markdown([m, s, r])
+    assert "over the 2 comparison(s) of each metric" in md
+    sog_pph = next(d for d in diffs if d.b == "sog" and d.metric == "picks_per_hour")
+    assert f"| {sog_pph.p_value:.3f} | {sog_pph.p_holm:.3f} |" in md
 
 
 def test_paired_plot_draws(tmp_path):

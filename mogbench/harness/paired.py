@@ -9,13 +9,19 @@ an explicit ``numpy.random.Generator``, so a report is the same every time.
 The paper compares MOG-Net with each other method; ``paired_table`` makes
 those pairs, and ``ordering`` ranks the methods by mean with the pairs whose
 interval excludes zero.
+
+Each interval is a 95 % interval of one comparison. A table compares the
+reference with k methods per metric, so ``paired_table`` also gives each
+comparison Holm's step-down adjusted p-value over those k (``holm``): the
+family-wise error of reading "p (Holm) < 0.05" as separated is at most 5 %
+for the table, where k unadjusted readings allow up to k x 5 %.
 """
 
 from __future__ import annotations
 
 import zlib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,6 +55,9 @@ class PairedDifference:
     """95 % percentile-bootstrap interval of the mean difference."""
     scenes: tuple[str, ...]
     diffs: tuple[float, ...]
+    p_holm: float | None = None
+    """``p_value`` adjusted by Holm's method over the comparisons of one metric in
+    one table (``paired_table``); None for a comparison made on its own."""
 
     @property
     def excludes_zero(self) -> bool:
@@ -59,8 +68,28 @@ class PairedDifference:
         r = lambda x: round(float(x), 6)  # noqa: E731
         return {"a": self.a, "b": self.b, "metric": self.metric, "n": self.n, "mean": r(self.mean),
                 "t_ci95": [r(v) for v in self.t_ci], "p_value": r(self.p_value),
+                "p_holm": None if self.p_holm is None else r(self.p_holm),
                 "bootstrap_ci95": [r(v) for v in self.boot_ci], "excludes_zero": self.excludes_zero,
                 "scenes": list(self.scenes), "diffs": [r(v) for v in self.diffs]}
+
+
+def holm(p_values: Sequence[float]) -> tuple[float, ...]:
+    """Holm's (1979) step-down adjusted p-values, in the given order: the
+    i-th smallest of m becomes max over j <= i of min(1, (m - j + 1) p_(j)).
+    Rejecting where the adjusted value is below alpha keeps the family-wise
+    error rate at alpha without assuming the tests independent (they are not
+    here: every comparison shares the reference's episodes)."""
+    p = np.asarray(p_values, dtype=float)
+    if p.ndim != 1 or np.any(~np.isfinite(p)) or np.any((p < 0) | (p > 1)):
+        raise ResultsError(f"p-values must be a list of numbers in [0, 1], got {list(p_values)!r}")
+    m = len(p)
+    order = np.argsort(p, kind="stable")
+    adjusted = np.empty(m)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[i]))
+        adjusted[i] = running
+    return tuple(float(v) for v in adjusted)
 
 
 def paired_difference(a: Sequence[float], b: Sequence[float], names: tuple[str, str] = ("a", "b"),
@@ -159,7 +188,8 @@ def paired_table(summaries: Sequence[Mapping], reference: str = REFERENCE,
     """``reference`` against every other method, for each metric (default
     ``paired_metrics``). Each comparison's bootstrap has its own generator
     from (seed, pair, metric), so adding a method does not change the
-    others' intervals."""
+    others' intervals; its Holm-adjusted p-value is over the comparisons of
+    its metric, so that one does change with the number of methods."""
     _check_distinct(summaries)
     metrics = paired_metrics(summaries) if metrics is None else metrics
     by = {s["method"]: s for s in summaries}
@@ -172,6 +202,10 @@ def paired_table(summaries: Sequence[Mapping], reference: str = REFERENCE,
             continue
         for m in metrics:
             out.append(compare(by[reference], s, m, pair_rng(seed, reference, name, m)))
+    for m in metrics:
+        family = [k for k, p in enumerate(out) if p.metric == m]
+        for k, adjusted in zip(family, holm([out[k].p_value for k in family]), strict=True):
+            out[k] = replace(out[k], p_holm=adjusted)
     return out
 
 
@@ -192,13 +226,15 @@ def all_pairs(summaries: Sequence[Mapping], metric: str, seed: int = BOOTSTRAP_S
 
 def ordering(summaries: Sequence[Mapping], metric: str, seed: int = BOOTSTRAP_SEED) -> tuple[list[str], list[PairedDifference]]:
     """Methods by decreasing mean ``metric``, and the pairs (higher, lower)
-    of that order whose paired difference excludes zero."""
+    of that order whose paired difference excludes zero, each with its p-value
+    adjusted by Holm's method over all the order's pairs."""
     _check_distinct(summaries)
     means = {s["method"]: float(np.mean(list(per_scene(s, metric).values()))) for s in summaries}
     order = sorted(means, key=lambda m: -means[m])
     ranked = sorted(summaries, key=lambda s: order.index(s["method"]))
-    separated = [p for p in all_pairs(ranked, metric, seed) if p.excludes_zero]
-    return order, separated
+    pairs = all_pairs(ranked, metric, seed)
+    pairs = [replace(p, p_holm=h) for p, h in zip(pairs, holm([p.p_value for p in pairs]), strict=True)]
+    return order, [p for p in pairs if p.excludes_zero]
 
 
 def _f(v: float, d: int) -> str:
@@ -211,20 +247,27 @@ def paired_markdown(summaries: Sequence[Mapping], reference: str = REFERENCE,
     labels = dict(labels or {s["method"]: s.get("label", s["method"]) for s in summaries})
     lab = lambda m: labels.get(m, m)  # noqa: E731
     dec = {"picks_per_hour": 1, "success_rate": 1, CPU_PPH: 1}
-    lines = [f"Paired differences, {lab(reference)} minus each method, per scene (95 % CI: paired t; "
-             f"percentile bootstrap, {BOOTSTRAP_RESAMPLES} resamples, seeded):", "",
-             "| comparison | metric | n | mean difference | paired-t 95 % CI | p (t) | bootstrap 95 % CI | CI excludes 0 |",
-             "|---|---|---|---|---|---|---|---|"]
     metrics = paired_metrics(summaries)
-    for p in paired_table(summaries, reference, metrics):
+    table = paired_table(summaries, reference, metrics)
+    k = sum(p.metric == metrics[0] for p in table)
+    lines = [f"Paired differences, {lab(reference)} minus each method, per scene (95 % CI: paired t; "
+             f"percentile bootstrap, {BOOTSTRAP_RESAMPLES} resamples, seeded; p (Holm): the paired t's p adjusted "
+             f"over the {k} comparison(s) of each metric):", "",
+             "| comparison | metric | n | mean difference | paired-t 95 % CI | p (t) | p (Holm) | bootstrap 95 % CI "
+             "| CI excludes 0 |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for p in table:
         d = dec[p.metric]
         lines.append(f"| {lab(p.a)} − {lab(p.b)} | {METRIC_NAMES[p.metric]} | {p.n} | {_f(p.mean, d)} | "
-                     f"[{_f(p.t_ci[0], d)}, {_f(p.t_ci[1], d)}] | {p.p_value:.3f} | "
+                     f"[{_f(p.t_ci[0], d)}, {_f(p.t_ci[1], d)}] | {p.p_value:.3f} | {p.p_holm:.3f} | "
                      f"[{_f(p.boot_ci[0], d)}, {_f(p.boot_ci[1], d)}] | {'yes' if p.excludes_zero else 'no'} |")
     lines.append("")
+    n_pairs = len(summaries) * (len(summaries) - 1) // 2
     for m in metrics:
         order, sep = ordering(summaries, m)
         pairs = ", ".join(f"{lab(p.a)} > {lab(p.b)}" for p in sep) or "none"
+        kept = ", ".join(f"{lab(p.a)} > {lab(p.b)}" for p in sep if p.p_holm < 0.05) or "none"
         lines.append(f"- Ordering by {METRIC_NAMES[m]}: {' > '.join(lab(o) for o in order)}. "
-                     f"Pairs whose paired CIs (both) exclude zero: {pairs}.")
+                     f"Pairs whose paired CIs (both) exclude zero: {pairs}. "
+                     f"Of those, p (Holm, over all {n_pairs} pairs) < 0.05: {kept}.")
     return "\n".join(lines)

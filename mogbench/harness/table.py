@@ -74,7 +74,8 @@ def paired_json(summaries: Sequence[Mapping], reference: str = REFERENCE) -> dic
     out: dict = {"paired": [p.to_json() for p in paired_table(ss, reference, metrics)], "ordering": {}}
     for m in metrics:
         order, sep = ordering(ss, m)
-        out["ordering"][m] = {"order": order, "separated": [[p.a, p.b] for p in sep]}
+        out["ordering"][m] = {"order": order, "separated": [[p.a, p.b] for p in sep],
+                              "separated_holm": [[p.a, p.b] for p in sep if p.p_holm < 0.05]}
     return out
 
 
