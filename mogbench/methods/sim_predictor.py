@@ -47,7 +47,8 @@ def sim_contacts(mu: float = SIM_MU) -> PairMaterial:
     width). The cell gives object-object pairs dmax 0.9975 because two taped
     prisms have less mass to sink into each other than a pad has
     (``materials.OBJECT_OBJECT_DMAX``); the planner's model keeps the one
-    value (docs/baselines.md measures what the other would change)."""
+    value (docs/harness.md, "Frictionless MOG's rollouts", measures what the
+    other would change)."""
     return PairMaterial(mu, 0.0, source=SIM_CONTACT_SOURCE, contact_timeconst_s=CONTACT_TIMECONST_S,
                         contact_dmax=CONTACT_DMAX, contact_width_m=CONTACT_SOLIMP_WIDTH_M)
 
