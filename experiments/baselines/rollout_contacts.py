@@ -29,13 +29,13 @@ def stiffer_object_contacts() -> None:
 
     def init(self, *args, **kwargs) -> None:
         original(self, *args, **kwargs)
-        m = self.model
+        m, own = self.model, sim_predictor.sim_contacts()
         for g in range(m.ngeom):
             if m.geom(g).name in SURFACES:  # outrank the prisms with the model's own values
                 m.geom_priority[g] = M.SURFACE_PRIORITY
-                m.geom_friction[g] = sim_predictor.sim_contacts().friction
-                m.geom_solref[g] = sim_predictor.sim_contacts().solref
-                m.geom_solimp[g] = sim_predictor.sim_contacts().solimp
+                m.geom_friction[g] = own.friction
+                m.geom_solref[g] = own.solref
+                m.geom_solimp[g] = own.solimp
             elif m.geom_priority[g] == M.OBJECT_PRIORITY:
                 m.geom_solimp[g][1] = M.OBJECT_OBJECT_DMAX
 

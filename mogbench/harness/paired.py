@@ -34,6 +34,8 @@ METRIC_NAMES = {"picks_per_hour": "PPH", "success_rate": "success rate (points)"
                 CPU_PPH: "PPH with planning CPU time"}
 REFERENCE = "mognet"
 """The paper's method: every other method is compared with it."""
+HOLM_ALPHA = 0.05
+"""Family-wise error rate at which a Holm-adjusted p-value counts as separated."""
 BOOTSTRAP_RESAMPLES = 10000
 BOOTSTRAP_SEED = 20230001
 
@@ -58,6 +60,11 @@ class PairedDifference:
     p_holm: float | None = None
     """``p_value`` adjusted by Holm's method over the comparisons of one metric in
     one table (``paired_table``); None for a comparison made on its own."""
+
+    @property
+    def separated_after_holm(self) -> bool:
+        """Its Holm-adjusted p-value is below ``HOLM_ALPHA`` (False when it was not adjusted)."""
+        return self.p_holm is not None and self.p_holm < HOLM_ALPHA
 
     @property
     def excludes_zero(self) -> bool:
@@ -266,8 +273,8 @@ def paired_markdown(summaries: Sequence[Mapping], reference: str = REFERENCE,
     for m in metrics:
         order, sep = ordering(summaries, m)
         pairs = ", ".join(f"{lab(p.a)} > {lab(p.b)}" for p in sep) or "none"
-        kept = ", ".join(f"{lab(p.a)} > {lab(p.b)}" for p in sep if p.p_holm < 0.05) or "none"
+        kept = ", ".join(f"{lab(p.a)} > {lab(p.b)}" for p in sep if p.separated_after_holm) or "none"
         lines.append(f"- Ordering by {METRIC_NAMES[m]}: {' > '.join(lab(o) for o in order)}. "
                      f"Pairs whose paired CIs (both) exclude zero: {pairs}. "
-                     f"Of those, p (Holm, over all {n_pairs} pairs) < 0.05: {kept}.")
+                     f"Of those, p (Holm, over all {n_pairs} pairs) < {HOLM_ALPHA:g}: {kept}.")
     return "\n".join(lines)

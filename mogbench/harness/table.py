@@ -75,7 +75,7 @@ def paired_json(summaries: Sequence[Mapping], reference: str = REFERENCE) -> dic
     for m in metrics:
         order, sep = ordering(ss, m)
         out["ordering"][m] = {"order": order, "separated": [[p.a, p.b] for p in sep],
-                              "separated_holm": [[p.a, p.b] for p in sep if p.p_holm < 0.05]}
+                              "separated_holm": [[p.a, p.b] for p in sep if p.separated_after_holm]}
     return out
 
 

@@ -11,7 +11,7 @@ the 2F-85's geometry from ``mogbench.gripper``. No arm, no box, no true state.
 Only objects near the group are modelled: farther ones cannot touch the jaws
 during a close-and-lift.
 
-Its contacts are its own too (``SIM_CONTACTS``), not the cell's materials:
+Its contacts are its own too (``sim_contacts``), not the cell's materials:
 the planner knows neither the true state nor the pair frictions and contact
 stiffnesses that a materials file (``--materials``) gives the world it is
 tested in, so changing the cell changes what its plans meet, not the plans.
