@@ -17,7 +17,8 @@ import pytest
 from mogbench.errors import ConfigError, SceneError
 from mogbench.harness.experiment import build_experiment, load_toml
 from mogbench.paths import EXPERIMENTS_DIR, SCENES_DIR
-from mogbench.scene.splits import BENCHMARK_SEEDS, TEST_SEEDS, split_scenes
+from mogbench.scene.splits import (BENCHMARK_SEEDS, CONFIRM_SEEDS, HELD_OUT_SEEDS, TEST_SEEDS, reserved_seed,
+                                   split_index, split_scenes)
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -28,25 +29,47 @@ def _mogbench(*args: object) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=600)
 
 
-def test_test_split_is_the_generator_output_and_disjoint():
+@pytest.mark.parametrize("split, seeds", [("test", TEST_SEEDS), ("confirm", CONFIRM_SEEDS)])
+def test_held_out_split_is_the_generator_output_and_disjoint(split, seeds):
     from mogbench.learning.collect import FIRST_COLLECTION_SEED
     from mogbench.scene.generate import generate_scene
 
-    scenes = split_scenes("test")
-    assert [s.seed for s in scenes] == list(TEST_SEEDS) and len(scenes) == 20
-    assert not set(TEST_SEEDS) & set(BENCHMARK_SEEDS) and min(TEST_SEEDS) > max(BENCHMARK_SEEDS)
-    assert max(TEST_SEEDS) < FIRST_COLLECTION_SEED
+    scenes = split_scenes(split)
+    assert [s.seed for s in scenes] == list(seeds) and len(scenes) == 20
+    assert {s.path.parent.name for s in scenes} == {split}
+    others = [BENCHMARK_SEEDS, *(v for k, v in HELD_OUT_SEEDS.items() if k != split)]
+    assert all(not set(seeds) & set(o) for o in others)
+    assert min(seeds) > max(BENCHMARK_SEEDS) and max(seeds) < FIRST_COLLECTION_SEED
+    assert [reserved_seed(s) for s in (seeds[0], seeds[-1])] == [split, split]
     for s in (scenes[0], scenes[-1]):  # the committed files are what `scene --seed N` writes
         assert json.loads(s.path.read_text()) == json.loads(json.dumps(generate_scene(s.seed).to_json()))
+    doc = json.loads(split_index(split).read_text())  # and the index is what write_index writes of them
+    assert doc["name"] == split and f"scenes/{split}/seed_N.json" in doc["command"]
+    assert [e["seed"] for e in doc["scenes"]] == list(seeds)
 
 
 def test_collection_refuses_split_seeds():
     from mogbench.learning.collect import ChunkTask
 
-    for seed in (3, 100, 119):
+    for seed in (3, 100, 119, 200, 219):
         with pytest.raises(ConfigError, match="collides with the"):
             ChunkTask("random", seed)
-    ChunkTask("random", 120)
+    with pytest.raises(ConfigError, match="confirm 200-219"):
+        ChunkTask("random", 205)
+    for seed in (120, 199, 220):
+        ChunkTask("random", seed)
+
+
+def test_split_index_refuses_a_scene_of_another_split(tmp_path):
+    d = tmp_path / "confirm"
+    shutil.copytree(SCENES_DIR / "confirm", d)
+    index = d / "split.json"
+    doc = json.loads(index.read_text())
+    doc["scenes"][3]["seed"] = 103  # a test scene listed among the confirmation scenes
+    index.write_text(json.dumps(doc))
+    with pytest.raises(SceneError, match=r"scenes\[3\] has seed 103, outside split 'confirm'"):
+        split_scenes("confirm", index)
+    assert reserved_seed(1000) is None and reserved_seed(0) == "benchmark"
 
 
 def test_split_and_conditions_keys():
@@ -60,6 +83,7 @@ def test_split_and_conditions_keys():
     assert [s.seed for s in build_experiment({"methods": ["sog"]}, {"split": "test", "seeds": 3}).scenes] == [100, 101, 102]
     assert [s.seed for s in build_experiment({"methods": ["sog"]}, {"split": "test", "seeds": "104,100"}).scenes] == [104, 100]
     assert [s.seed for s in build_experiment({"methods": ["sog"], "split": "benchmark"}, {"seeds": 2}).scenes] == [0, 1]
+    assert [s.seed for s in build_experiment({"methods": ["sog"]}, {"split": "confirm", "seeds": 2}).scenes] == [200, 201]
 
 
 @pytest.mark.parametrize("file, cli, message", [

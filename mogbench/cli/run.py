@@ -13,8 +13,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", help="benchmark scenes: a count (10 = seeds 0..9), a list (0,3,5) or a range (0-4)")
     p.add_argument("--scene", dest="scenes", action="append", metavar="FILE",
                    help="run on this scene file instead of benchmark seeds (repeatable)")
-    p.add_argument("--split", help="scene split: benchmark (default; seeds 0-9) or test (scenes/test, seeds "
-                   "100-119); --seeds then picks scenes of the split")
+    p.add_argument("--split", help="scene split: benchmark (default; seeds 0-9), test (scenes/test, seeds "
+                   "100-119) or confirm (scenes/confirm, seeds 200-219: once per question, after a choice made "
+                   "on the test split); --seeds then picks scenes of the split")
     p.add_argument("--conditions", help="reading of the necessary conditions: parallel-jaw (default) or paper "
                    "(Sec. V-B's point-contact pairs; docs/planning.md)")
     p.add_argument("--model", dest="models", action="append", metavar="METHOD=MODEL",

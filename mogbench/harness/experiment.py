@@ -7,8 +7,8 @@ TOML keys (all optional)::
 
     methods = ["sog", "mognet"]          # or "all"
     seeds = 10                           # benchmark scenes 0..9; or [0, 3, 5]; or "0-4"
-    split = "benchmark"                  # or "test": scenes/test/split.json (seeds 100-119);
-                                         # with split = "test", seeds = N takes its first N scenes
+    split = "benchmark"                  # or "test": scenes/test/split.json (seeds 100-119), or "confirm"
+                                         # (scenes/confirm, 200-219); seeds = N takes a split's first N scenes
     conditions = "parallel-jaw"          # or "paper": the reading of the necessary conditions
     scenes = ["path/to/scene.json"]      # instead of seeds; relative to the TOML file
     object_set = "frictional"            # force one set for every method

@@ -88,12 +88,12 @@ class ChunkTask:
             raise ConfigError(f"unknown collection policy {self.policy!r}; choose one of {', '.join(POLICIES)}")
         if (self.policy == "on-policy") != bool(self.scorer):
             raise ConfigError("--scorer MODEL is required with --policy on-policy, and only with it")
-        from mogbench.scene.splits import reserved_seed
+        from mogbench.scene.splits import describe_seeds, reserved_seed
 
         split = reserved_seed(self.scene_seed)
         if self.scene_seed < 10 or split is not None:
             raise ConfigError(f"collection scene seed {self.scene_seed} collides with the {split or 'benchmark'} "
-                              "scene split (benchmark 0-9, test 100-119; collection starts at 1000)")
+                              f"scene split ({describe_seeds()}; collection starts at 1000)")
 
     def key(self) -> dict:
         """What a stored chunk must match to be reused on resume."""

@@ -5,9 +5,15 @@
 - ``test``: a held-out split of 20 scenes, seeds 100-119, from the same
   generator (``python -m mogbench scene --seed N -o scenes/test/seed_N.json``),
   listed by the index ``scenes/test/split.json``.
+- ``confirm``: a confirmation split of 20 scenes, seeds 200-219, the same way
+  (``scenes/confirm/``). It is for the one comparison a choice made with the
+  test split still needs: a model or setting picked because it did best on the
+  test scenes is flattered there, as one picked on the benchmark scenes is on
+  those (docs/fidelity.md, section 5). Run it once per such question, decided
+  before it is run, and report what it says.
 
 Data collection draws its scenes from seed 1000 up (``learning.collect``)
-and refuses the seeds of both splits, so the three never share a scene.
+and refuses the seeds of every split, so no two ever share a scene.
 """
 
 from __future__ import annotations
@@ -21,20 +27,32 @@ from mogbench.errors import SceneError
 from mogbench.paths import SCENES_DIR, benchmark_scene_path
 
 SPLIT_SCHEMA = "mogbench.split/1"
-SPLITS = ("benchmark", "test")
 BENCHMARK_SEEDS = tuple(range(10))
 TEST_SEEDS = tuple(range(100, 120))
 """Held-out scenes: disjoint from the benchmark (0-9) and from collection (>= 1000)."""
-TEST_INDEX = SCENES_DIR / "test" / "split.json"
+CONFIRM_SEEDS = tuple(range(200, 220))
+"""Confirmation scenes: disjoint from every other split and from collection."""
+HELD_OUT_SEEDS = {"test": TEST_SEEDS, "confirm": CONFIRM_SEEDS}
+"""The splits read from an index file ``scenes/<name>/split.json``, by name."""
+SPLITS = ("benchmark", *HELD_OUT_SEEDS)
+
+
+def split_index(split: str) -> Path:
+    """The index file of a held-out split."""
+    return SCENES_DIR / split / "split.json"
 
 
 def reserved_seed(seed: int) -> str | None:
     """The split a scene seed belongs to, or None (free for data collection)."""
     if seed in BENCHMARK_SEEDS:
         return "benchmark"
-    if seed in TEST_SEEDS:
-        return "test"
-    return None
+    return next((name for name, seeds in HELD_OUT_SEEDS.items() if seed in seeds), None)
+
+
+def describe_seeds() -> str:
+    """Every split's seed range, for error messages: 'benchmark 0-9, test 100-119, ...'."""
+    ranges = {"benchmark": BENCHMARK_SEEDS, **HELD_OUT_SEEDS}
+    return ", ".join(f"{name} {seeds[0]}-{seeds[-1]}" for name, seeds in ranges.items())
 
 
 @dataclass(frozen=True)
@@ -43,15 +61,17 @@ class SplitScene:
     path: Path
 
 
-def split_scenes(split: str, index: Path = TEST_INDEX) -> tuple[SplitScene, ...]:
-    """The scenes of a split, in seed order. The test split is read from its
-    index file; a missing or corrupt index, or a listed file that is missing
-    or does not match its recorded checksum, is a SceneError naming the file."""
+def split_scenes(split: str, index: Path | None = None) -> tuple[SplitScene, ...]:
+    """The scenes of a split, in seed order. A held-out split is read from its
+    index file (``index``, default ``split_index(split)``); a missing or
+    corrupt index, a listed file that is missing or does not match its recorded
+    checksum, or a seed outside the split's range, is a SceneError naming the
+    file."""
     if split == "benchmark":
         return tuple(SplitScene(s, benchmark_scene_path(s)) for s in BENCHMARK_SEEDS)
-    if split != "test":
+    if split not in HELD_OUT_SEEDS:
         raise SceneError(f"unknown scene split {split!r}; choose one of {', '.join(SPLITS)}")
-    index = Path(index)
+    index = Path(index) if index is not None else split_index(split)
     try:
         doc = json.loads(index.read_text())
     except OSError as e:
@@ -66,6 +86,9 @@ def split_scenes(split: str, index: Path = TEST_INDEX) -> tuple[SplitScene, ...]
             seed, name, sha = int(item["seed"]), str(item["file"]), str(item["sha256"])
         except (KeyError, TypeError, ValueError):
             raise SceneError(f"{index}: scenes[{k}] needs seed, file and sha256") from None
+        if seed not in HELD_OUT_SEEDS[split]:  # a scene of another split, or of the training data, in this one
+            raise SceneError(f"{index}: scenes[{k}] has seed {seed}, outside split {split!r} "
+                             f"({describe_seeds()})")
         path = index.parent / name
         try:
             data = path.read_bytes()
@@ -90,7 +113,7 @@ def write_index(directory: Path, seeds: tuple[int, ...], name: str) -> dict:
         f = directory / f"seed_{s:03d}.json"
         scenes.append({"seed": s, "file": f.name, "sha256": hashlib.sha256(f.read_bytes()).hexdigest()})
     doc = {"schema": SPLIT_SCHEMA, "name": name,
-           "command": "python -m mogbench scene --seed N -o scenes/test/seed_N.json (N = 100..119)",
+           "command": f"python -m mogbench scene --seed N -o scenes/{name}/seed_N.json (N = {seeds[0]}..{seeds[-1]})",
            "scenes": scenes}
     write_json_atomic(directory / "split.json", doc)
     return doc
