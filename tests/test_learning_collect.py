@@ -106,10 +106,10 @@ def test_samples_must_be_a_positive_integer_and_nothing_is_lost(toy_module, tmp_
         collect_dataset("random", 0, out, backend="toycell:make", progress=lambda m: None)
 
 
-@pytest.mark.parametrize("first", [0, 9, 100, 119, 95])
+@pytest.mark.parametrize("first", [0, 9, 100, 119, 95, 200, 219, 195])
 def test_collection_never_uses_benchmark_or_test_scenes(toy_module, tmp_path, first):
     with pytest.raises(ConfigError, match="collides with the"):
-        # From 95 the scenes run into the test split (100-119) before 500 samples.
+        # From 95 (195) the scenes run into the test split 100-119 (the confirmation split 200-219) before 500 samples.
         collect_dataset("random", 500, tmp_path / "d", first_seed=first, max_per_scene=4, backend="toycell:make",
                         progress=lambda m: None)
 
