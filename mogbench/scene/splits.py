@@ -34,7 +34,9 @@ CONFIRM_SEEDS = tuple(range(200, 220))
 """Confirmation scenes: disjoint from every other split and from collection."""
 HELD_OUT_SEEDS = {"test": TEST_SEEDS, "confirm": CONFIRM_SEEDS}
 """The splits read from an index file ``scenes/<name>/split.json``, by name."""
-SPLITS = ("benchmark", *HELD_OUT_SEEDS)
+SPLIT_SEEDS = {"benchmark": BENCHMARK_SEEDS, **HELD_OUT_SEEDS}
+"""Every split's seeds, by name."""
+SPLITS = tuple(SPLIT_SEEDS)
 
 
 def split_index(split: str) -> Path:
@@ -44,15 +46,12 @@ def split_index(split: str) -> Path:
 
 def reserved_seed(seed: int) -> str | None:
     """The split a scene seed belongs to, or None (free for data collection)."""
-    if seed in BENCHMARK_SEEDS:
-        return "benchmark"
-    return next((name for name, seeds in HELD_OUT_SEEDS.items() if seed in seeds), None)
+    return next((name for name, seeds in SPLIT_SEEDS.items() if seed in seeds), None)
 
 
 def describe_seeds() -> str:
     """Every split's seed range, for error messages: 'benchmark 0-9, test 100-119, ...'."""
-    ranges = {"benchmark": BENCHMARK_SEEDS, **HELD_OUT_SEEDS}
-    return ", ".join(f"{name} {seeds[0]}-{seeds[-1]}" for name, seeds in ranges.items())
+    return ", ".join(f"{name} {seeds[0]}-{seeds[-1]}" for name, seeds in SPLIT_SEEDS.items())
 
 
 @dataclass(frozen=True)
