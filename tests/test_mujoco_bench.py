@@ -59,3 +59,35 @@ def test_bench_cli_prints_a_table_of_rows_one_row_per_line(capsys, monkeypatch):
     assert lines[1] == "phases"
     assert lines[2].split() == ["lift", "cpu_share", "0.25", "us_per_step", "55.0"]
     assert lines[3].split() == ["release", "cpu_share", "0.06"]
+
+
+def test_resting_floor_steps_a_copy_of_a_sleeping_world():
+    import mujoco
+    import numpy as np
+
+    from mogbench.backends.base import Uncertainty
+    from mogbench.backends.mujoco.backend import MujocoBackend
+    from mogbench.backends.mujoco.bench import resting_us_per_step
+
+    b = MujocoBackend(object_set="frictional", uncertainty=Uncertainty.none())
+    b.reset(load_scene(benchmark_scene_path(0)), np.random.default_rng(0))
+    qpos, t, dt = b.data.qpos.copy(), b.data.time, b.model.opt.timestep
+    assert resting_us_per_step(b.model, b.data, steps=100, blocks=2) > 0
+    # the measured world is left as it was, timestep included
+    assert np.array_equal(b.data.qpos, qpos) and b.data.time == t and b.model.opt.timestep == dt
+    # the premise of the floor: left to rest, the clutter stays asleep and only the arm's trees move
+    scratch = mujoco.MjData(b.model)
+    mujoco.mj_copyData(scratch, b.model, b.data)
+    for _ in range(300):
+        mujoco.mj_step(b.model, scratch)
+    assert scratch.nv_awake == b.model.nv - 6 * 58
+    b.close()
+
+
+def test_bench_sim_reports_the_resting_floor_and_its_ceiling():
+    figures = run_bench(argparse.Namespace(scenes=1, picks=1, objects="frictional"))
+    rest = figures["resting_us_per_step"]
+    assert set(rest) == {"all_objects", "one_object"} and all(v > 0 for v in rest.values())
+    # ceiling = robot time / (steps x the floor's cost): recomputed from the printed figures
+    ceiling = figures["robot_s_per_pick"] / (figures["steps_per_pick"] * 1e-6 * rest["all_objects"])
+    assert abs(figures["real_time_factor_cpu_ceiling"] - ceiling) < 0.02 * ceiling + 0.1

@@ -78,7 +78,47 @@ def _stage_totals(data: mujoco.MjData) -> tuple[np.ndarray, int]:
     return seconds, int(data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].number)
 
 
+RESTING_STEPS = 600
+RESTING_BLOCKS = 5
+"""The resting world is timed in 5 blocks of 600 steps (3 s at 1 ms, a few
+tenths of a CPU second) and the cheapest block is kept: a floor is the least
+a step costs, and on a shared machine a single block can catch a burst of
+other load."""
+
+
+def resting_us_per_step(
+    model: mujoco.MjModel, data: mujoco.MjData, steps: int = RESTING_STEPS, blocks: int = RESTING_BLOCKS
+) -> float:
+    """CPU microseconds per 1 ms step of the world in ``data`` left to rest:
+    the arm holding its pose, every object asleep. No step of a pick costs
+    less (the arm is always awake; held and pushed objects add to it), so
+    this is the floor that MuJoCo and this machine put under the figures.
+    Steps a copy, so ``data`` is untouched."""
+    import time
+
+    import mujoco
+
+    from .world import GRASP_TIMESTEP
+
+    scratch = mujoco.MjData(model)
+    mujoco.mj_copyData(scratch, model, data)
+    saved, model.opt.timestep = model.opt.timestep, GRASP_TIMESTEP
+    try:
+        for _ in range(100):  # settle the servo and the caches before timing
+            mujoco.mj_step(model, scratch)
+        best = float("inf")
+        for _ in range(blocks):
+            c = time.process_time()
+            for _ in range(steps):
+                mujoco.mj_step(model, scratch)
+            best = min(best, time.process_time() - c)
+        return 1e6 * best / steps
+    finally:
+        model.opt.timestep = saved
+
+
 def run_bench(args: argparse.Namespace) -> dict:
+    import dataclasses
     import time
 
     import numpy as np
@@ -102,12 +142,21 @@ def run_bench(args: argparse.Namespace) -> dict:
     stages = np.zeros(len(STAGE_TIMERS))
     phases: dict[str, PhaseCost] = {}
     n_objects = 0
+    resting: dict[str, list[float]] = {}
     for seed in range(args.scenes):
         scene = load_scene(benchmark_scene_path(seed))
         n_objects = max(n_objects, len(scene.objects))
         t = time.perf_counter()
         backend.reset(scene, np.random.default_rng(seed))
         wall_reset += time.perf_counter() - t
+        # the floor, before any pick wakes the clutter: the whole scene, then
+        # the same cell with one object (what the sleeping rest cost); once per
+        # scene, so that it spans the run as the picks do
+        resting.setdefault("all_objects", []).append(resting_us_per_step(backend.model, backend.data))
+        one = MujocoBackend(object_set=args.objects, uncertainty=Uncertainty.none(), materials_table=table)
+        one.reset(dataclasses.replace(scene, objects=scene.objects[:1]), np.random.default_rng(seed))
+        resting.setdefault("one_object", []).append(resting_us_per_step(one.model, one.data))
+        one.close()
         for _ in range(args.picks):
             state = backend.observe().state
             if len(state) == 0:
@@ -144,6 +193,12 @@ def run_bench(args: argparse.Namespace) -> dict:
         "us_per_step": {k: round(float(1e6 * v / max(steps, 1)), 2) for k, v in zip(STAGE_TIMERS, stages)},
         "mj_step_share_of_wall": round(float(stages[0]) / wall_exec, 3),
         "steps_per_pick": round(steps / picks),
+        # the resting world's step (every object asleep, the arm holding its
+        # pose; 1 ms, CPU time; per scene the cheapest of 5 blocks, then the median over the scenes),
+        # with one object instead of the scene's, and
+        # the real-time factor the picks would reach if no step cost more
+        "resting_us_per_step": {k: round(float(np.median(v)), 1) for k, v in resting.items()},
+        "real_time_factor_cpu_ceiling": round(robot / (steps * 1e-6 * float(np.median(resting["all_objects"]))), 1),
         # per phase of the cycle: its share of the pick's CPU, its step cost
         # and its own real-time factor (1 ms steps from the close to the release)
         "phases": {
