@@ -43,6 +43,17 @@ def test_majority_baseline_is_the_most_common_label_per_group_size(datasets, tmp
     assert [r["n_train"] for r in rep["rows"]] == [20, 40] and all(r["n"] == len(te) for r in rep["rows"])
 
 
+def test_paper_families_share_the_paper_input_and_differ_by_early_stopping(datasets):
+    from mogbench.learning.curves import run_curves
+
+    a, _ = datasets
+    rep = run_curves(a, [40], ["paper", "paper-es"])
+    paper, es = rep["rows"]
+    assert (paper["family"], es["family"]) == ("paper", "paper-es")
+    assert paper["groups"] == es["groups"] == ["vertices"] and paper["n"] == es["n"]
+    assert (paper["log_loss"], paper["accuracy"]) != (es["log_loss"], es["accuracy"])
+
+
 def test_append_merges_separate_runs_and_refuses_another_dataset(datasets, tmp_path):
     a, b = datasets
     out = tmp_path / "curve.json"

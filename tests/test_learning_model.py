@@ -50,6 +50,31 @@ def test_fit_is_seeded_and_learns(trained):
     assert accuracy(model, x, y, n_o).overall > 0.8
 
 
+def test_early_stopping_stops_on_held_out_samples_and_is_seeded():
+    # labels that are pure noise: without stopping the nets fit them for all
+    # max_iter epochs; stopped early, each ends within 10 epochs of the best
+    # validation score, so every net trains for fewer epochs
+    rng = np.random.default_rng(5)
+    x, y = rng.normal(0, 1.0, (300, SPEC.n_features)), rng.integers(0, 4, 300)
+    full, log_full = fit_mognet(x, y, SPEC, seed=3, hidden_layer_sizes=SMALL, max_iter=100)
+    es, log_es = fit_mognet(x, y, SPEC, seed=3, hidden_layer_sizes=SMALL, max_iter=100, early_stopping=True)
+    again, _ = fit_mognet(x, y, SPEC, seed=3, hidden_layer_sizes=SMALL, max_iter=100, early_stopping=True)
+    iters = [(a["n_iter"], b["n_iter"]) for a, b in zip(log_full["classes"], log_es["classes"]) if a["kind"] == "mlp"]
+    assert iters and all(b < a for a, b in iters)
+    assert not np.array_equal(full.class_proba(x), es.class_proba(x))
+    np.testing.assert_array_equal(es.class_proba(x), again.class_proba(x))
+
+
+def test_early_stopping_refuses_a_class_too_rare_to_hold_out():
+    from mogbench.errors import DatasetError
+
+    x = np.random.default_rng(0).normal(0, 1.0, (30, SPEC.n_features))
+    y = np.array([0] * 14 + [1] * 15 + [2])  # one sample with N_g = 2: nothing of it to hold out
+    with pytest.raises(DatasetError, match=r"early stopping .* 30 training samples for N_g = 2 \(1 of them"):
+        fit_mognet(x, y, SPEC, seed=0, hidden_layer_sizes=(4,), early_stopping=True)
+    fit_mognet(x, y, SPEC, seed=0, hidden_layer_sizes=(4,), max_iter=5)  # the paper's training takes it
+
+
 def test_predict_only_queries_classes_up_to_group_size():
     nets = tuple(BinaryMlp(c, constant=p) for c, p in enumerate([0.1, 0.2, 0.3, 0.4, 0.9]))
     model = MogNet(SPEC, nets)

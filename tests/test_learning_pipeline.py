@@ -116,6 +116,13 @@ def test_collect_train_plan_end_to_end(toy, tmp_path, capsys):
     assert main(["train", "--data", str(data), "-o", str(small), "--seed", "1", "--train-size", "5"]) == 0
     rep5 = json.loads((small / "report.json").read_text())
     assert rep5["train"]["n"] == 5 and rep5["held_out"]["n"] == 3 and "--train-size 5" in rep5["command"]
+    # --early-stopping (not the paper's): recorded in the model's provenance and command
+    es = tmp_path / "models" / "toy-es"
+    assert main(["train", "--data", str(data), "-o", str(es), "--seed", "1", "--early-stopping"]) == 0
+    rep_es = json.loads((es / "report.json").read_text())
+    assert "--early-stopping" in rep_es["command"] and "--early-stopping" not in rep["command"]
+    meta = json.loads((es / "model.json").read_text())
+    assert "early_stopping=True" in json.dumps(meta) and "early_stopping" not in (model_dir / "model.json").read_text()
     from mogbench.learning.training import nested_subset
 
     tr = np.arange(3, 14)

@@ -39,6 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--seed", type=int, default=0, help="split and initialisation seed (as `curves`)")
     p.add_argument("--work", default="runs/pph_curve", help="where the models and runs go")
+    p.add_argument("--early-stopping", action="store_true",
+                   help="train the paper's model stopped early (`train --early-stopping`, not the paper's)")
     p.add_argument("-o", "--out", required=True, help="directory for pph_curve.json and pph_curve.md")
     args = p.parse_args(argv)
     try:
@@ -48,9 +50,11 @@ def main(argv: list[str] | None = None) -> int:
     work, out = Path(args.work), Path(args.out)
     rows = []
     for n in sizes:
-        model, run = work / "models" / f"mognet-{n}", work / "runs" / f"n{n}"
+        es = "-es" if args.early_stopping else ""
+        model, run = work / "models" / f"mognet{es}-{n}", work / "runs" / f"n{n}{es}"
         if not (model / "report.json").is_file():
-            mogbench("train", "--data", args.data, "-o", model, "--seed", args.seed, "--train-size", n)
+            mogbench("train", "--data", args.data, "-o", model, "--seed", args.seed, "--train-size", n,
+                     *(["--early-stopping"] if args.early_stopping else []))
         mogbench("run", "--method", "mognet", "--model", f"mognet={model}", "--seeds", args.seeds,
                  "--workers", args.workers, "--out", run, "-q")
         rep = json.loads((model / "report.json").read_text())
@@ -60,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
                      "held_out_n": rep["held_out"]["n"], "pph": m["picks_per_hour"],
                      "success_rate": m["success_rate"], "grasped_per_attempt": m["grasped_per_attempt"],
                      "model": str(model), "run": str(run)})
-    doc = {"data": args.data, "seeds": args.seeds, "seed": args.seed, "rows": rows,
+    doc = {"data": args.data, "seeds": args.seeds, "seed": args.seed, "early_stopping": args.early_stopping,
+           "rows": rows,
            "command": "python experiments/learning/pph_curve.py " + " ".join(argv or sys.argv[1:])}
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "pph_curve.json", doc)

@@ -18,6 +18,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--train-size", type=int, default=None, metavar="N",
                    help="train on N samples of the training part: the nested subset that `curves` uses at size N "
                    "(learning curves of the planner's PPH; default all)")
+    p.add_argument("--early-stopping", action="store_true",
+                   help="not the paper's: stop each MLP when 10%% of its training samples, held out, stop improving "
+                   "(the `paper-es` family of `curves`; docs/learning.md)")
     p.add_argument("--frame", default="grasp", choices=("grasp", "world"), help="feature frame (docs/learning.md)")
     p.add_argument("--unit-m", type=float, default=1.0, help="length unit of the vertex features in metres (default 1)")
 
@@ -25,6 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def command_line(args: argparse.Namespace) -> str:
     extra = "".join(f" --combined-with {d}" for d in args.combined_with)
     size = "" if args.train_size is None else f" --train-size {args.train_size}"
+    size += " --early-stopping" if getattr(args, "early_stopping", False) else ""
     return (f"python -m mogbench train --data {args.data} -o {args.out} --seed {args.seed} "
             f"--test-fraction {args.test_fraction:g}{size} --frame {args.frame} --unit-m {args.unit_m:g}{extra}")
 
@@ -46,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     rep = train_from_dataset(Path(args.data), Path(args.out), seed=args.seed, test_fraction=args.test_fraction,
                              spec=FeatureSpec(frame=args.frame, unit_m=args.unit_m),
                              combined_with=tuple(Path(d) for d in args.combined_with), command=command_line(args),
-                             train_size=args.train_size)
+                             train_size=args.train_size, early_stopping=args.early_stopping)
     print(f"wrote {args.out}: trained on {rep['train']['n']} samples "
           f"in {rep['train_seconds']:.1f} s")
     print(_line("train", rep["train"]))

@@ -7,7 +7,9 @@ training subsets are nested (the first n of one seeded permutation of the
 training part), so a larger size only adds samples.
 
 Families: ``paper`` (MOG-Net as shipped: five MLPs (500, 300, 150, 50) on
-the 65-d input, outputs renormalised over 0..n_o, no calibration) and the
+the 65-d input, outputs renormalised over 0..n_o, no calibration),
+``paper-es`` (the same with scikit-learn's early stopping, which the paper
+does not use: does regularising the paper's model close its gap?) and the
 extended ones of ``learning.plus_model`` (``mlp``, ``gbt``; calibrated).
 """
 
@@ -23,7 +25,9 @@ from mogbench.learning.extended import GROUPS, ExtendedSpec, dataset_extended
 from mogbench.learning.plus_model import N_CLASSES, fit_plus, log_loss
 from mogbench.learning.training import nested_subset, split_indices
 
-CURVE_FAMILIES = ("paper", "mlp", "gbt")
+CURVE_FAMILIES = ("paper", "paper-es", "mlp", "gbt")
+PAPER_FAMILIES = ("paper", "paper-es")
+"""Trained by ``training.fit_mognet`` on the paper's 65-d input."""
 
 
 def metrics(dist: np.ndarray, y: np.ndarray, n_o: np.ndarray) -> dict:
@@ -41,10 +45,10 @@ def fit_and_score(family: str, x: np.ndarray, y: np.ndarray, n_o: np.ndarray, tr
                   spec: ExtendedSpec, seed: int) -> dict:
     """Train ``family`` on rows ``tr``, measure on rows ``te``."""
     t0 = time.process_time()
-    if family == "paper":
+    if family in PAPER_FAMILIES:
         from mogbench.learning.training import fit_mognet
 
-        net, _ = fit_mognet(x[tr], y[tr], spec.base, seed)
+        net, _ = fit_mognet(x[tr], y[tr], spec.base, seed, early_stopping=family == "paper-es")
         dist = count_distribution(net.class_proba(x[te]), n_o[te])
         info: dict = {}
     else:
@@ -67,7 +71,7 @@ def majority_baseline(y: np.ndarray, n_o: np.ndarray, tr: np.ndarray, te: np.nda
 
 
 def features_for(cols: dict[str, np.ndarray], family: str, groups: tuple[str, ...]) -> tuple[ExtendedSpec, tuple]:
-    spec = ExtendedSpec(("vertices",)) if family == "paper" else ExtendedSpec(groups)
+    spec = ExtendedSpec(("vertices",)) if family in PAPER_FAMILIES else ExtendedSpec(groups)
     return spec, dataset_extended(cols, spec)
 
 
@@ -95,7 +99,7 @@ def run_curves(data_dir: Path, sizes: list[int], families: list[str], seed: int 
         spec, (x, y, n_o) = features_for(cols, fam, groups)
         for n in sizes:
             report["rows"].append(fit_and_score(fam, x, y, n_o, nested_subset(tr_all, n, seed), te, spec, seed))
-        if ablate and fam != "paper":
+        if ablate and fam not in PAPER_FAMILIES:
             full = nested_subset(tr_all, sizes[-1], seed)
             for g in spec.groups:
                 kept = tuple(h for h in spec.groups if h != g)

@@ -47,9 +47,13 @@ def fit_mognet(
     hidden_layer_sizes: tuple[int, ...] = HIDDEN_LAYER_SIZES,
     classes: tuple[int, ...] = CLASSES,
     max_iter: int = 200,
+    early_stopping: bool = False,
 ) -> tuple[MogNet, dict]:
     """Train one binary MLP per class. Returns the model and a training log
-    (iterations, convergence, seconds per class)."""
+    (iterations, convergence, seconds per class). ``early_stopping`` is not
+    the paper's: scikit-learn then holds out 10 % of the training samples and
+    stops when their accuracy has not improved for 10 epochs (the
+    ``paper-es`` family of the learning curves)."""
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.neural_network import MLPClassifier
 
@@ -63,10 +67,21 @@ def fit_mognet(
             nets.append(BinaryMlp(cls, constant=float(target.all())))
             log.append({"class": cls, "kind": "constant", "positives": int(target.sum())})
             continue
-        clf = MLPClassifier(hidden_layer_sizes=hidden_layer_sizes, random_state=int(s), max_iter=max_iter)
+        clf = MLPClassifier(hidden_layer_sizes=hidden_layer_sizes, random_state=int(s), max_iter=max_iter,
+                            early_stopping=early_stopping)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ConvergenceWarning)
-            clf.fit(x, target)
+            try:
+                clf.fit(x, target)
+            except ValueError as e:
+                if not early_stopping:
+                    raise
+                from mogbench.errors import DatasetError
+
+                # sklearn's stratified 10 % validation split needs >= 2 samples of each side and a split of >= 2
+                raise DatasetError(f"early stopping cannot hold out 10 % of the {len(target)} training samples "
+                                   f"for N_g = {cls} ({int(target.sum())} of them with N_g = {cls}): {e}; "
+                                   "collect more or train without early stopping") from None
         converged = not any(issubclass(w.category, ConvergenceWarning) for w in caught)
         pos = list(clf.classes_).index(True)
         if pos != 1:  # the forward pass returns P(class) as the single output unit
@@ -129,6 +144,7 @@ def train_from_dataset(
     hidden_layer_sizes: tuple[int, ...] = HIDDEN_LAYER_SIZES,
     command: str = "",
     train_size: int | None = None,
+    early_stopping: bool = False,
 ) -> dict:
     """Train on the seeded 80% of ``data_dir`` (or its nested subset of
     ``train_size`` samples, as ``curves`` draws them), save the model to
@@ -157,7 +173,7 @@ def train_from_dataset(
 
         raise DatasetError(f"{data_dir}: {len(y)} samples leave {len(tr)} for training; collect more")
     t0 = time.perf_counter()
-    model, log = fit_mognet(x[tr], y[tr], spec, seed, hidden_layer_sizes)
+    model, log = fit_mognet(x[tr], y[tr], spec, seed, hidden_layer_sizes, early_stopping=early_stopping)
     train_s = time.perf_counter() - t0
     from mogbench.errors import MogbenchError
     from mogbench.loading import load_object
@@ -176,7 +192,7 @@ def train_from_dataset(
                         **({"cell": ds_doc["cell"]} if ds_doc.get("cell") else {}),
                         "histogram": histogram(y)},
             "seed": seed, "test_fraction": test_fraction, "n_train": int(len(tr)), "n_test": int(len(te)),
-            "hidden_layer_sizes": list(hidden_layer_sizes), "sklearn_params": "MLPClassifier defaults",
+            "hidden_layer_sizes": list(hidden_layer_sizes), "sklearn_params": "MLPClassifier defaults" + (", early_stopping=True" if early_stopping else ""),
             "seconds": round(train_s, 1), "command": command, **log,
         },
         "library_versions": library_versions(),
