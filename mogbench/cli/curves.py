@@ -11,7 +11,8 @@ HELP = "held-out accuracy / log loss / calibration of N_g models against dataset
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", required=True, metavar="DIR", help="dataset directory from `mogbench collect`")
     p.add_argument("--sizes", default="100,200,400,800,1236", help="training subset sizes (nested; default 100..1236)")
-    p.add_argument("--families", default="paper,mlp,gbt", help="paper (MOG-Net, 65-d), paper-es (the same, stopped early), mlp, gbt (extended input)")
+    p.add_argument("--families", default="paper,mlp,gbt",
+                   help="paper (MOG-Net, 65-d), paper-es (the same, stopped early), mlp, gbt (extended input)")
     p.add_argument("--drop", action="append", default=[], metavar="GROUP",
                    help="leave an extended input group out (vertices, band, jaw_pos, neighbours, h0, gamma)")
     p.add_argument("--ablate", action="store_true", help="also train the extended families with each group dropped")
