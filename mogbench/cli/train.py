@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def command_line(args: argparse.Namespace) -> str:
     extra = "".join(f" --combined-with {d}" for d in args.combined_with)
     size = "" if args.train_size is None else f" --train-size {args.train_size}"
-    stop = " --early-stopping" if getattr(args, "early_stopping", False) else ""
+    stop = " --early-stopping" if args.early_stopping else ""
     return (f"python -m mogbench train --data {args.data} -o {args.out} --seed {args.seed} "
             f"--test-fraction {args.test_fraction:g}{size}{stop} --frame {args.frame} --unit-m {args.unit_m:g}{extra}")
 

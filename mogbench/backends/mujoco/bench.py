@@ -98,12 +98,12 @@ def resting_us_per_step(
 
     import mujoco
 
+    from .pick import stepping_at
     from .world import GRASP_TIMESTEP
 
     scratch = mujoco.MjData(model)
     mujoco.mj_copyData(scratch, model, data)
-    saved, model.opt.timestep = model.opt.timestep, GRASP_TIMESTEP
-    try:
+    with stepping_at(model, GRASP_TIMESTEP):
         for _ in range(100):  # settle the servo and the caches before timing
             mujoco.mj_step(model, scratch)
         best = float("inf")
@@ -112,9 +112,7 @@ def resting_us_per_step(
             for _ in range(steps):
                 mujoco.mj_step(model, scratch)
             best = min(best, time.process_time() - c)
-        return 1e6 * best / steps
-    finally:
-        model.opt.timestep = saved
+    return 1e6 * best / steps
 
 
 def run_bench(args: argparse.Namespace) -> dict:
@@ -179,6 +177,7 @@ def run_bench(args: argparse.Namespace) -> dict:
         for name, cost in backend.phase_costs().items():  # this scene's Cell, before the next reset replaces it
             phases.setdefault(name, PhaseCost()).add(cost.cpu_s, cost.steps, cost.robot_s)
     backend.close()
+    floor = {k: float(np.median(v)) for k, v in resting.items()}
     return {
         # wall-clock figure, and the same per CPU second of this process (one
         # core's worth, independent of other load on the machine)
@@ -197,8 +196,8 @@ def run_bench(args: argparse.Namespace) -> dict:
         # pose; 1 ms, CPU time; per scene the cheapest of 5 blocks, then the median over the scenes),
         # with one object instead of the scene's, and
         # the real-time factor the picks would reach if no step cost more
-        "resting_us_per_step": {k: round(float(np.median(v)), 1) for k, v in resting.items()},
-        "real_time_factor_cpu_ceiling": round(robot / (steps * 1e-6 * float(np.median(resting["all_objects"]))), 1),
+        "resting_us_per_step": {k: round(v, 1) for k, v in floor.items()},
+        "real_time_factor_cpu_ceiling": round(robot / (steps * 1e-6 * floor["all_objects"]), 1),
         # per phase of the cycle: its share of the pick's CPU, its step cost
         # and its own real-time factor (1 ms steps from the close to the release)
         "phases": {

@@ -79,6 +79,17 @@ class PickLog:
     abort: PickAborted | None = None
 
 
+@contextlib.contextmanager
+def stepping_at(model: mujoco.MjModel, dt: float) -> Iterator[float]:
+    """Step ``model`` at ``dt`` inside the block, and at its own step again after."""
+    opt = model.opt
+    saved, opt.timestep = opt.timestep, dt
+    try:
+        yield dt
+    finally:
+        opt.timestep = saved
+
+
 def flange_pose(base_xy: tuple[float, float], x: float, y: float, theta: float, pad_z: float) -> Pose:
     """Flange pose in the robot base frame for a top-down gripper whose pad
     bottom is at height pad_z above the table."""
@@ -155,15 +166,9 @@ class Cell:
             self.watchers.remove(watcher)
         self._due.pop(watcher, None)
 
-    @contextlib.contextmanager
-    def timestep(self, dt: float) -> Iterator[float]:
+    def timestep(self, dt: float) -> contextlib.AbstractContextManager[float]:
         """Run the enclosed phases with MuJoCo steps of ``dt``."""
-        opt = self.model.opt
-        saved, opt.timestep = opt.timestep, dt
-        try:
-            yield dt
-        finally:
-            opt.timestep = saved
+        return stepping_at(self.model, dt)
 
     # --- configuration ---------------------------------------------------------------------
 
