@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 from mogbench.errors import ConfigError
 from mogbench.gripper import ROBOTIQ_2F85, GripperSpec
+from mogbench.jit import kernel
 
 APPROACH_M = 0.002
 """Closure distance over which the commanded speed tapers to zero at the requested position [m]."""
@@ -101,11 +102,8 @@ class GripperController:
     def actuate(self, closure: float, rate: float, dt: float) -> float:
         """The drive's force along the closure [N] for this step."""
         r = self.request
-        f_max = r.force
-        e = (r.closure - closure) / APPROACH_M  # speed_command, inlined: this runs every step
-        err = r.speed * (1.0 if e > 1.0 else -1.0 if e < -1.0 else e) - rate
-        self.integral = max(-f_max, min(f_max, self.integral + KI * err * dt))
-        return max(-f_max, min(f_max, KV * err + self.integral))
+        force, self.integral = drive_force(r.closure, r.speed, r.force, self.integral, closure, rate, dt)
+        return force
 
     def status(self, closure: float, rate: float) -> ObjectStatus:
         r = self.request
@@ -115,3 +113,27 @@ class GripperController:
         if abs(rate) > STALL_RATE_M_S:
             return ObjectStatus.MOVING
         return ObjectStatus.STOPPED_CLOSING if err > 0 else ObjectStatus.STOPPED_OPENING
+
+
+@kernel("UniTuple(float64, 2)(float64, float64, float64, float64, float64, float64, float64)")
+def drive_force(
+    target: float, speed: float, f_max: float, integral: float, closure: float, rate: float, dt: float
+) -> tuple[float, float]:
+    """One step of the drive's speed loop: (force along the closure [N], the
+    integral after the step). The speed command tapers over the last
+    APPROACH_M before the target; the integral and the force are both clipped
+    to the requested force (the current limit, and its anti-windup).
+
+    Compiled, because the pick cycle's servo loop (``stepping.py``) runs it
+    every MuJoCo step without returning to Python; ``GripperController``
+    calls the same function. The clips are written out as Python's
+    ``max(lo, min(hi, x))`` evaluates them, so the two agree bit for bit."""
+    e = (target - closure) / APPROACH_M
+    err = speed * (1.0 if e > 1.0 else -1.0 if e < -1.0 else e) - rate
+    i = integral + KI * err * dt
+    i = i if i < f_max else f_max  # min(f_max, i)
+    i = i if i > -f_max else -f_max  # max(-f_max, ...)
+    f = KV * err + i
+    f = f if f < f_max else f_max
+    f = f if f > -f_max else -f_max
+    return f, i

@@ -24,6 +24,7 @@ from mogbench.gripper import ROBOTIQ_2F85
 
 from .gripper_control import GripperController, GripperRequest, ObjectStatus
 from .kinematics import IKError, Pose, forward_kinematics, solve_ik, top_down_rotation
+from .stepping import mj_step_address, servo_block
 from .timing import TimeModel
 from .trajectory import TRANSIT_SPACING, JointTrajectory, hold, move_linear
 from .watcher import PickWatcher
@@ -143,7 +144,8 @@ class Cell:
         """Per phase name, for ``bench sim``: where a pick's CPU goes."""
         self.obj_qpos = np.array([handles.object_qpos[i] for i in handles.object_ids])
         self.obj_dof = np.array([handles.object_dof[i] for i in handles.object_ids])
-        self._obj_lin_dof = self.obj_dof[:, None] + np.arange(3) if len(self.obj_dof) else np.zeros((0, 3), int)
+        self._obj_lin_dof = np.ascontiguousarray(
+            self.obj_dof[:, None] + np.arange(3) if len(self.obj_dof) else np.zeros((0, 3)), np.int64)
         self._obj_vel_idx = self.obj_dof[:, None] + np.arange(6) if len(self.obj_dof) else np.zeros((0, 6), int)
         self._obj_pos_idx = self.obj_qpos[:, None] + np.arange(3) if len(self.obj_qpos) else np.zeros((0, 3), int)
 
@@ -261,9 +263,11 @@ class Cell:
     ) -> None:
         """Servo along ``traj``; ``gripper``, if given, is sent first (else the
         current request stands). The gripper's controller runs every step.
-        Every CHECK_EVERY steps the state is checked; ``watch`` may return a
+        Every CHECK_S the state is checked; ``watch`` may return a
         reason to abort, ``stop_when`` ends the phase early (successfully).
-        The cell's watchers are told of the phase and sampled as they ask."""
+        The cell's watchers are told of the phase and sampled as they ask.
+        The steps between two checks run compiled (``stepping.servo_block``);
+        the checks run here, after the same steps as a step-by-step loop's."""
         m, d, h = self.model, self.data, self.h
         if gripper is not None:
             self.command_gripper(gripper)
@@ -272,12 +276,13 @@ class Cell:
         ctrl[:] = d.ctrl
         ctrl[:, h.arm_pos_act] = traj.q
         ctrl[:, h.arm_vel_act] = traj.qd
-        g_act, actuate = h.gripper_act, self.gripper.actuate
-        # plain ints and the arrays themselves: this loop runs ~9000 times a pick
-        q0, q1 = (int(i) for i in h.finger_qpos) if len(h.finger_qpos) else (0, 0)
-        v0, v1 = (int(i) for i in self._finger_dof) if len(self._finger_dof) else (0, 0)
-        qpos, qvel = d.qpos, d.qvel
-        dt = m.opt.timestep
+        # the compiled steps (stepping.py) read and write the data's own arrays
+        fingers = np.array([*(h.finger_qpos if len(h.finger_qpos) else (0, 0)),
+                            *(self._finger_dof if len(self._finger_dof) else (0, 0))], np.int64)
+        request = np.array([self.gripper.request.closure, self.gripper.request.speed, self.gripper.request.force])
+        state = np.array([self.gripper.integral, self.peak_speed, d.time])
+        addresses = (mj_step_address(), m._address, d._address)
+        g_act = int(h.gripper_act)
         track = self.track_speed
         watchers = tuple(self.watchers)
         for w in watchers:
@@ -290,12 +295,16 @@ class Cell:
         cpu0, time0, steps0 = time.process_time(), d.time, step_timer.number
         completed = False
         try:
-            for k in range(n):
-                ctrl[k, g_act] = actuate(float(qpos[q0] + qpos[q1]), float(qvel[v0] + qvel[v1]), dt)
-                d.ctrl[:] = ctrl[k]
-                mujoco.mj_step(m, d)
-                if track:
-                    self._track_peak_speed()
+            k = 0
+            while k < n:
+                # step without Python up to the next step after which something is checked
+                end = min(n, (k // check_every + 1) * check_every, (k // sanity_every + 1) * sanity_every)
+                t_due = min((s[0] for s in due), default=math.inf)
+                k = servo_block(*addresses, ctrl, k, end, d.ctrl, d.qpos, d.qvel, fingers, g_act, request, state,
+                                m.opt.timestep, self._obj_lin_dof, track, t_due)
+                self.gripper.integral, self.peak_speed = float(state[0]), float(state[1])
+                if state[2] != d.time:
+                    raise RuntimeError(f"the compiled steps lost MuJoCo's clock: {state[2]!r} s against {d.time!r} s")
                 if due:
                     t = d.time
                     for s in due:
@@ -311,6 +320,7 @@ class Cell:
                             raise PickAborted(reason, "blocked")
                     if stop_when is not None and stop_when():
                         break
+                k += 1
             completed = True
         finally:
             self.phase_costs.setdefault(phase, PhaseCost()).add(
@@ -319,11 +329,6 @@ class Cell:
                 self._due[s[2]] = s[0]
             for w in watchers:
                 w.end(phase, d, completed)
-
-    def _track_peak_speed(self) -> None:
-        if len(self.obj_dof):
-            v = self.data.qvel[self._obj_lin_dof]
-            self.peak_speed = max(self.peak_speed, float(np.sqrt((v * v).sum(axis=1).max())))
 
     # --- watchers --------------------------------------------------------------------------
 
