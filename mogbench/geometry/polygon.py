@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from mogbench.errors import InvalidPolygonError
+from mogbench.geometry.polygon_kernels import COLLINEAR, NOT_CONVEX, REPEATED, WINDS, convex_outline
 
 # Relative tolerance for collinearity and convexity tests: polygons are given
 # in metres with sub-micrometre noise at worst.
@@ -41,31 +42,20 @@ nearly straight vertex can bend it inwards by that much: such a polygon is
 still the same convex object, not a concave one."""
 
 
-def _drop_straight_vertices(v: np.ndarray) -> np.ndarray:
-    """Remove vertices within STRAIGHT_TOL_M of the line through their
-    neighbours, one at a time (each removal changes the neighbours' lines)."""
-    while len(v) >= 3:
-        prev, nxt = np.roll(v, 1, axis=0), np.roll(v, -1, axis=0)
-        chord = nxt - prev
-        length = np.linalg.norm(chord, axis=1)
-        off = v - prev
-        dist = np.abs(chord[:, 0] * off[:, 1] - chord[:, 1] * off[:, 0]) / np.maximum(length, _EPS)
-        # a vertex that doubles back lies "on" its neighbours' line but beyond them: keep it
-        along = (off * chord).sum(axis=1) / np.maximum(length, _EPS) ** 2
-        straight = (dist < STRAIGHT_TOL_M) & (along > 0) & (along < 1)
-        if not straight.any():
-            break
-        v = np.delete(v, int(np.argmin(np.where(straight, dist, np.inf))), axis=0)
-    return v
-
-
 def as_ccw_convex(vertices: object, name: str = "polygon") -> np.ndarray:
     """Validate a convex polygon and return it as a CCW float array.
 
-    Accepts either orientation and any starting vertex. Vertices on (within
-    ``STRAIGHT_TOL_M`` of) the line through their neighbours are removed. Raises ``InvalidPolygonError`` naming ``name`` when the input has
-    fewer than 3 vertices, non-finite coordinates, zero area, or is not convex
-    (a non-convex or self-intersecting outline turns both ways).
+    Accepts either orientation and any starting vertex, and a closed ring
+    (the first vertex repeated at the end). Vertices within
+    ``STRAIGHT_TOL_M`` of the line through their neighbours are removed, one
+    at a time, nearest first (each removal changes its neighbours' lines); one
+    that doubles back beyond its neighbours is kept. Raises
+    ``InvalidPolygonError`` naming ``name`` when the input has fewer than 3
+    vertices, non-finite coordinates, repeated consecutive vertices, zero
+    area, or is not convex (a non-convex or self-intersecting outline turns
+    both ways; a star turns one way but winds more than once). The checks run
+    compiled (``polygon_kernels.convex_outline``); the result is a selection
+    of the input's rows.
     """
     try:
         v = np.array(vertices, dtype=float)
@@ -77,31 +67,17 @@ def as_ccw_convex(vertices: object, name: str = "polygon") -> np.ndarray:
         raise InvalidPolygonError(f"{name}: needs at least 3 vertices, got {len(v)}")
     if not np.all(np.isfinite(v)):
         raise InvalidPolygonError(f"{name}: vertices contain NaN or infinite coordinates")
-    if len(v) > 1 and np.allclose(v[0], v[-1]):
-        v = v[:-1]  # tolerate a closed ring
-    e = np.roll(v, -1, axis=0) - v
-    scale = max(float(np.abs(e).max()), _EPS)
-    if np.any(np.linalg.norm(e, axis=1) < 1e-9 * scale):
+    status, keep, reverse, turning = convex_outline(np.ascontiguousarray(v), _EPS, STRAIGHT_TOL_M)
+    if status == REPEATED:
         raise InvalidPolygonError(f"{name}: has repeated consecutive vertices")
-    v = _drop_straight_vertices(v)
-    if len(v) < 3:
+    if status == COLLINEAR:
         raise InvalidPolygonError(f"{name}: all vertices are collinear (zero area)")
-    e = np.roll(v, -1, axis=0) - v
-    cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
-    if not (np.all(cross > 0) or np.all(cross < 0)):
+    if status == NOT_CONVEX:
         raise InvalidPolygonError(f"{name}: polygon is not convex (or is self-intersecting)")
-    area = signed_area(v)
-    if area < 0:
-        v = v[::-1].copy()
-    # A star polygon turns one way at every vertex but winds more than once.
-    e = np.roll(v, -1, axis=0) - v
-    turning = np.arctan2(
-        e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0],
-        (e * np.roll(e, -1, axis=0)).sum(axis=1),
-    ).sum()
-    if abs(turning - 2 * np.pi) > 1e-6:
+    if status == WINDS:
         raise InvalidPolygonError(f"{name}: polygon is self-intersecting (winds {turning / (2 * np.pi):.0f} times)")
-    return np.ascontiguousarray(v)
+    v = v[keep]
+    return np.ascontiguousarray(v[::-1] if reverse else v)
 
 
 def edge_normals(v: np.ndarray) -> np.ndarray:
