@@ -17,9 +17,11 @@ loop's, operation for operation, so a pick gives the same state bit for bit
 ``mujoco`` package loaded (the same library, so the same model and data
 structs), with the model and data pointers the bindings expose. One thing the
 bindings do is not done here: turning MuJoCo's fatal errors (``mju_error``,
-e.g. an arena too small for the contacts) into a Python exception. MuJoCo
-reports the overflows this cell can meet as warnings, which the pick cycle's
-sanity check reads after the block as before.
+e.g. an arena too small for the contacts) into ``mujoco.FatalError``; MuJoCo's
+own handler prints the error and ends the process with status 1 instead. The
+cell's arena is about 350 times what a pick uses (docs/mujoco.md, "The
+compiled servo steps"); the warnings it can meet are read by the pick cycle's
+sanity check after the block as before.
 """
 
 from __future__ import annotations
