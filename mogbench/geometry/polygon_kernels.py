@@ -1,7 +1,7 @@
 """The checks of ``polygon.as_ccw_convex`` compiled: every state a backend
 observes builds an outline per object (58 of them, twice an attempt: the
-true state and the perturbed one), and in numpy the checks cost about 0.3 ms
-an outline, several per cent of a simulated episode's CPU.
+true state and the perturbed one), and in numpy the checks cost about 0.48 ms
+an outline, 6 % of a simulated episode's CPU (17 us compiled).
 
 The kernel decides what numpy decided, with the same expressions in the same
 order (the vertices dropped as straight, the orientation, the refusals); the
@@ -74,8 +74,10 @@ def convex_outline(v: np.ndarray, eps: float, straight_tol: float) -> tuple[int,
         n -= 1
     if n < 3:
         return COLLINEAR, empty, False, 0.0
-    # one way round at every vertex
+    # one way round at every vertex, and the turning angle, which a star
+    # (one way round, but more than once) makes a multiple of 2 pi
     pos = neg = 0
+    turning = 0.0
     for i in range(n):
         a, b, c = keep[i], keep[i + 1 if i + 1 < n else 0], keep[i + 2 if i + 2 < n else i + 2 - n]
         ex, ey = v[b, 0] - v[a, 0], v[b, 1] - v[a, 1]
@@ -83,17 +85,11 @@ def convex_outline(v: np.ndarray, eps: float, straight_tol: float) -> tuple[int,
         cross = ex * fy - ey * fx
         pos += cross > 0
         neg += cross < 0
+        turning += math.atan2(cross, ex * fx + ey * fy)
     if pos != n and neg != n:
         return NOT_CONVEX, empty, False, 0.0
     # orientation: the sign of the area (all turns are one way, so it is theirs)
     reverse = neg == n
-    # a star turns one way at every vertex but winds more than once
-    turning = 0.0
-    for i in range(n):
-        a, b, c = keep[i], keep[i + 1 if i + 1 < n else 0], keep[i + 2 if i + 2 < n else i + 2 - n]
-        ex, ey = v[b, 0] - v[a, 0], v[b, 1] - v[a, 1]
-        fx, fy = v[c, 0] - v[b, 0], v[c, 1] - v[b, 1]
-        turning += math.atan2(ex * fy - ey * fx, ex * fx + ey * fy)
     if reverse:
         turning = -turning
     if abs(turning - 2 * math.pi) > 1e-6:

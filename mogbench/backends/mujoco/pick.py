@@ -137,6 +137,9 @@ class Cell:
         self._finger_dof = np.array(
             [model.jnt_dofadr[model.joint(j).id] for j in ("left_finger", "right_finger")]
         ) if handles.with_arm else np.zeros(0, int)
+        self._fingers = np.array([*(handles.finger_qpos if len(handles.finger_qpos) else (0, 0)),
+                                  *(self._finger_dof if len(self._finger_dof) else (0, 0))], np.int64)
+        """The finger joints' qpos and dof addresses, as ``stepping.servo_block`` takes them."""
         self.command_gripper(self.request(0.0, time_model.gripper_open_speed))
         self.track_speed = False
         self.peak_speed = 0.0
@@ -277,8 +280,6 @@ class Cell:
         ctrl[:, h.arm_pos_act] = traj.q
         ctrl[:, h.arm_vel_act] = traj.qd
         # the compiled steps (stepping.py) read and write the data's own arrays
-        fingers = np.array([*(h.finger_qpos if len(h.finger_qpos) else (0, 0)),
-                            *(self._finger_dof if len(self._finger_dof) else (0, 0))], np.int64)
         request = np.array([self.gripper.request.closure, self.gripper.request.speed, self.gripper.request.force])
         state = np.array([self.gripper.integral, self.peak_speed, d.time])
         addresses = (mj_step_address(), m._address, d._address)
@@ -300,7 +301,7 @@ class Cell:
                 # step without Python up to the next step after which something is checked
                 end = min(n, (k // check_every + 1) * check_every, (k // sanity_every + 1) * sanity_every)
                 t_due = min((s[0] for s in due), default=math.inf)
-                k = servo_block(*addresses, ctrl, k, end, d.ctrl, d.qpos, d.qvel, fingers, g_act, request, state,
+                k = servo_block(*addresses, ctrl, k, end, d.ctrl, d.qpos, d.qvel, self._fingers, g_act, request, state,
                                 m.opt.timestep, self._obj_lin_dof, track, t_due)
                 self.gripper.integral, self.peak_speed = float(state[0]), float(state[1])
                 if state[2] != d.time:
