@@ -95,10 +95,6 @@ class GripperController:
         self.request = request
         self.integral = 0.0
 
-    def speed_command(self, closure: float) -> float:
-        r = self.request
-        return r.speed * max(-1.0, min(1.0, (r.closure - closure) / APPROACH_M))
-
     def actuate(self, closure: float, rate: float, dt: float) -> float:
         """The drive's force along the closure [N] for this step."""
         r = self.request

@@ -50,7 +50,10 @@ def mj_step_address() -> int:
     if not libs:
         raise ImportError(f"no MuJoCo shared library beside the bindings in {here}")
     lib = ctypes.CDLL(str(libs[0]))  # already loaded by the bindings: the same handle
-    return int(ctypes.cast(lib.mj_step, ctypes.c_void_p).value or 0)
+    address = ctypes.cast(lib.mj_step, ctypes.c_void_p).value
+    if not address:  # a null address would crash the kernel's first step, not raise
+        raise ImportError(f"mj_step resolved to a null address in {libs[0]}")
+    return int(address)
 
 
 @intrinsic
