@@ -82,6 +82,14 @@ def test_dataset_validation_names_the_problem(tmp_path):
     np.savez(tmp_path / "bad.npz", **cols)
     with pytest.raises(DatasetError, match=r"bad\.npz: sample 0 has label 3 outside 0\.\.2"):
         load_columns(tmp_path / "bad.npz")
+    for bad in (np.nan, 1.5):
+        cols["label"] = np.array([bad])
+        np.savez(tmp_path / "frac.npz", **cols)
+        with pytest.raises(DatasetError, match=r"frac\.npz: column 'label' must hold whole numbers"):
+            load_columns(tmp_path / "frac.npz")
+    cols["label"] = np.array([1.0])  # a whole number stored as a float is read
+    np.savez(tmp_path / "whole.npz", **cols)
+    assert load_columns(tmp_path / "whole.npz")["label"][0] == 1
     (tmp_path / "cut.npz").write_bytes((tmp_path / "bad.npz").read_bytes()[:64])
     with pytest.raises(DatasetError, match=r"cut\.npz: unreadable npz"):
         load_columns(tmp_path / "cut.npz")

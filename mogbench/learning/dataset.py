@@ -165,7 +165,11 @@ def validate_columns(cols: dict[str, np.ndarray], source: str) -> None:
         raise DatasetError(f"{source}: 'group_offset' does not index 'obj_id' (every group needs an object)")
     if vo.shape != (o + 1,) or vo[0] != 0 or vo[-1] != v or np.any(np.diff(vo) < 3):
         raise DatasetError(f"{source}: 'vert_offset' does not index 'vertices' (every polygon needs 3 vertices)")
-    lab, size = cols["label"].astype(int), np.diff(go)
+    raw = cols["label"]
+    # a NaN or fractional label would otherwise be cast silently (NaN to a huge negative, 1.5 to 1)
+    if not (raw.dtype.kind in "iu" or (raw.dtype.kind == "f" and np.all(raw == np.round(raw)))):
+        raise DatasetError(f"{source}: column 'label' must hold whole numbers of objects (dtype {raw.dtype})")
+    lab, size = raw.astype(int), np.diff(go)
     if np.any(lab < 0) or np.any(lab > size):
         bad = int(np.flatnonzero((lab < 0) | (lab > size))[0])
         raise DatasetError(f"{source}: sample {bad} has label {lab[bad]} outside 0..{size[bad]} (its group size)")
