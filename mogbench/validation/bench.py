@@ -11,6 +11,9 @@ Sections:
   coulomb     squares hanging on the pads at 1.5 and 0.6 times the
               pad-object threshold mass (tests/test_mujoco_friction.py)
   planner     the method's chosen grasps on benchmark scenes (or --from-run)
+  folds       vertex-to-face rows of three drawn exactly with the middle prism
+              just inside and just outside the offsets at which the statics
+              of their chain (``chain``) lets them stay straight, both sets
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import numpy as np
 from mogbench.errors import ConfigError
 from mogbench.machine import describe_machine
 
-SECTIONS = ("rows", "thresholds", "coulomb", "planner")
+SECTIONS = ("rows", "thresholds", "coulomb", "planner", "folds")
 TARGET_WHOLE = 0.90
 """Issue 11: face-to-face and vertex-to-face rows, k <= 3, frictional set."""
 TARGET_OFF_TABLE_PER_100 = 1.0
@@ -62,6 +65,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-mixed", action="store_true", help="leave out the mixed rows")
     p.add_argument("--exact", action="store_true",
                    help="rows drawn exactly: no gaps, offsets or control noise (the arrangement's mechanics alone)")
+    p.add_argument("--fold-margin", type=float, default=None,
+                   help="folds section: how far inside and outside its admissible offsets the middle hinge is put, "
+                        "as a share of the interval's half-width (default 0.2)")
     p.add_argument("--method", default="mognet", help="planner section: method (default mognet)")
     p.add_argument("--planner-scenes", type=int, default=3, help="planner section: benchmark scenes (default 3)")
     p.add_argument("--planner-attempts", type=int, default=10, help="planner section: attempts per scene (default 10)")
@@ -195,17 +201,38 @@ def _coulomb_trials(args):
     return rows, trials
 
 
-def _cell_mu(object_set: str, materials_file: Path | None = None) -> dict[str, float]:
-    """Pair frictions of the cell as compiled for ``object_set``."""
+def _cell_friction(object_set: str, materials_file: Path | None = None) -> tuple[dict[str, float], dict[str, float]]:
+    """Sliding friction and edge patch [m] of each pair class of the cell as compiled for ``object_set``."""
     from mogbench.backends.mujoco.materials import load_materials, object_material
     from mogbench.backends.mujoco.world import build_world
 
-    from .friction import model_mu, wedge_pair
+    from .friction import model_mu, model_patch, wedge_pair
     from .trials import draw_scene
 
     cell = load_materials(materials_file) if materials_file else None
     model, h = build_world(draw_scene(wedge_pair(20.0), None), object_material(object_set, cell))
-    return model_mu(model, h.object_geom_to_id)
+    return model_mu(model, h.object_geom_to_id), model_patch(model, h.object_geom_to_id)
+
+
+def _cell_mu(object_set: str, materials_file: Path | None = None) -> dict[str, float]:
+    """Pair frictions of the cell as compiled for ``object_set``."""
+    return _cell_friction(object_set, materials_file)[0]
+
+
+def _fold_trials(args, families):
+    """Both object sets' fold rows (``folds``), their hinges read from the compiled cell."""
+    from .chain import Hinge
+    from .folds import fold_rows
+
+    hinges = {}
+    for oset in ("frictional", "low-friction"):
+        mu, patch = _cell_friction(oset, args.materials)
+        between = Hinge(mu["object-object"], patch["object-object"])
+        hinges[oset] = (between, between, Hinge(mu["pad-object"], patch["pad-object"]))
+    from .folds import FOLD_MARGIN
+
+    margin = FOLD_MARGIN if getattr(args, "fold_margin", None) is None else args.fold_margin
+    return fold_rows({f: representative(f) for f in families}, hinges, args.grip_force, args.seed, margin)
 
 
 def _summary(results: list[dict]) -> dict:
@@ -228,6 +255,24 @@ def _summary(results: list[dict]) -> dict:
         "not_lifted_whole": sorted(r["index"] for r in results if not r["lifted_whole"]),
         "mu_used": {k: sorted(v) for k, v in sorted(mu_used.items())},
     }
+
+
+def _add_chain_statics(rows: list[dict], layouts: dict, trials: list, by_cfg: dict[str, list[dict]], args) -> None:
+    """To each vertex-to-face row of three, what the statics of its chain
+    says of its draws (``folds.chain_statics_of_draws``), its hinges read
+    from the compiled cell of the rows' object set."""
+    from .chain import Hinge
+    from .folds import chain_statics_of_draws
+
+    chains = [r for r in rows if r["arrangement"] == "vertex-to-face" and r["k"] == 3]
+    if not chains:
+        return
+    mu, patch = _cell_friction(args.object_set, args.materials)
+    between = Hinge(mu["object-object"], patch["object-object"])
+    hinges = (between, between, Hinge(mu["pad-object"], patch["pad-object"]))
+    for r in chains:
+        mine = [t for t in trials if t.config == r["config"]]
+        r["chain_statics"] = chain_statics_of_draws(mine, by_cfg[r["config"]], hinges)
 
 
 def _causes(by_cause) -> dict[str, int]:
@@ -360,6 +405,10 @@ def run_bench(args: argparse.Namespace) -> dict:
         rows, tr = _coulomb_trials(args)
         parts["coulomb"] = rows
         trials += tr
+    if "folds" in sections:
+        rows, tr = _fold_trials(args, families)
+        parts["folds"] = rows
+        trials += tr
     progress = None
     if args.progress:
         def progress(done: int, total: int) -> None:
@@ -380,6 +429,8 @@ def run_bench(args: argparse.Namespace) -> dict:
              "notes": list(lay.notes), **_summary(by_cfg[name])}
             for name, lay in parts["rows"].items()
         ]
+        _add_chain_statics(figures["rows"], parts["rows"], [t for t in trials if t.config in parts["rows"]],
+                           by_cfg, args)
     for key in ("thresholds", "coulomb"):
         if key in parts:
             rows = parts[key][0] if key == "thresholds" else parts[key]
@@ -408,6 +459,10 @@ def run_bench(args: argparse.Namespace) -> dict:
     row_ks = [lay.k for name, lay in parts.get("rows", {}).items() for _ in by_cfg[name]]
     figures["rows_friction_cone"] = _cone(row_results, row_ks)
 
+    if "folds" in parts:
+        from .folds import summarise
+
+        figures["folds"] = summarise(parts["folds"], by_cfg)
     if "planner" in sections:
         figures["planner"] = _planner_section(args)
     figures["targets"] = _targets(figures)

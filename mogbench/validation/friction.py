@@ -42,34 +42,62 @@ def pair_class(a: str, b: str) -> str | None:
     return key if key in PAIR_CLASSES else None
 
 
-def pair_mu(model: mujoco.MjModel, g1: int, g2: int) -> float:
-    """Sliding friction MuJoCo uses between two geoms: an explicit <pair>
-    if there is one, else the higher-priority geom's, else the larger
-    (MuJoCo documentation, "Contact parameters")."""
+def pair_friction(model: mujoco.MjModel, g1: int, g2: int) -> tuple[float, float, float]:
+    """Sliding, torsional and rolling friction MuJoCo uses between two
+    geoms: an explicit <pair>'s if there is one, else the higher-priority
+    geom's, else the larger of each (MuJoCo documentation, "Contact
+    parameters")."""
     for p in range(model.npair):
         if {int(model.pair_geom1[p]), int(model.pair_geom2[p])} == {g1, g2}:
-            return float(model.pair_friction[p, 0])
+            f = model.pair_friction[p]
+            return float(f[0]), float(f[2]), float(f[3])
     p1, p2 = model.geom_priority[g1], model.geom_priority[g2]
-    if p1 != p2:
-        return float(model.geom_friction[g1 if p1 > p2 else g2, 0])
-    return float(max(model.geom_friction[g1, 0], model.geom_friction[g2, 0]))
+    f = model.geom_friction[g1 if p1 > p2 else g2] if p1 != p2 else np.maximum(model.geom_friction[g1],
+                                                                                 model.geom_friction[g2])
+    return float(f[0]), float(f[1]), float(f[2])
+
+
+def pair_mu(model: mujoco.MjModel, g1: int, g2: int) -> float:
+    """Sliding friction MuJoCo uses between two geoms (``pair_friction``)."""
+    return pair_friction(model, g1, g2)[0]
+
+
+def pair_patch(model: mujoco.MjModel, g1: int, g2: int) -> float:
+    """The edge patch [m] of a pair: the rolling friction MuJoCo uses between
+    two geoms, which bounds the moment about a contact's tangent axes (the
+    vertical edge among them) at patch x N; 0 unless the pair's contacts
+    have all six dimensions (condim: the higher priority's, else the larger)."""
+    for p in range(model.npair):
+        if {int(model.pair_geom1[p]), int(model.pair_geom2[p])} == {g1, g2}:
+            return pair_friction(model, g1, g2)[2] if model.pair_dim[p] == 6 else 0.0
+    p1, p2 = model.geom_priority[g1], model.geom_priority[g2]
+    condim = model.geom_condim[g1 if p1 > p2 else g2] if p1 != p2 else max(model.geom_condim[g1],
+                                                                            model.geom_condim[g2])
+    return pair_friction(model, g1, g2)[2] if condim == 6 else 0.0
+
+
+def _class_pairs(model: mujoco.MjModel, object_geoms) -> dict[str, tuple[int, int]]:
+    """Two geoms that make each pair class in the compiled world (first found)."""
+    cls = geom_classes(model, object_geoms)
+    objs = [g for g, c in cls.items() if c == "object"]
+    first = {c: next((g for g, k in cls.items() if k == c), None) for c in ("pad", "table")}
+    out = {}
+    if len(objs) >= 2:
+        out["object-object"] = (objs[0], objs[1])
+    for c, name in (("pad", "pad-object"), ("table", "object-table")):
+        if objs and first[c] is not None:
+            out[name] = (first[c], objs[0])
+    return out
 
 
 def model_mu(model: mujoco.MjModel, object_geoms) -> dict[str, float]:
-    """The friction of each pair class in the compiled world (first geoms found)."""
-    cls = geom_classes(model, object_geoms)
-    first = {}
-    objs = [g for g, c in cls.items() if c == "object"]
-    for c in ("pad", "table"):
-        first[c] = next((g for g, k in cls.items() if k == c), None)
-    out = {}
-    if len(objs) >= 2:
-        out["object-object"] = pair_mu(model, objs[0], objs[1])
-    if objs and first["pad"] is not None:
-        out["pad-object"] = pair_mu(model, first["pad"], objs[0])
-    if objs and first["table"] is not None:
-        out["object-table"] = pair_mu(model, first["table"], objs[0])
-    return out
+    """The sliding friction of each pair class in the compiled world."""
+    return {k: pair_mu(model, *g) for k, g in _class_pairs(model, object_geoms).items()}
+
+
+def model_patch(model: mujoco.MjModel, object_geoms) -> dict[str, float]:
+    """The edge patch [m] of each pair class in the compiled world (``pair_patch``)."""
+    return {k: pair_patch(model, *g) for k, g in _class_pairs(model, object_geoms).items()}
 
 
 def _contacts_by_pair_class(data: mujoco.MjData, classes: dict[int, str]):

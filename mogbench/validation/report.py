@@ -51,6 +51,23 @@ def _speed_mm_s(f: dict) -> str:
     return f"{1000 * f.get('grip_speed_m_s', 0.10):g}"
 
 
+def _interval(r: dict) -> str:
+    a = r["admissible_offset_mm"]
+    return "none" if a is None else f"{a[0]:+.3f}..{a[1]:+.3f} mm"
+
+
+def _turn(r: dict) -> str:
+    return "-" if r["turn_deg"] is None else f"{r['turn_deg']:.1f} deg"
+
+
+def _statics(r: dict) -> str:
+    c = r.get("chain_statics")
+    if not c:
+        return ""
+    return (f"  [chain statics admits {c['admitted']}/{c['draws']} draws straight, {c['admitted_lifted_whole']} of them "
+            f"lifted whole; of the {c['not_admitted']} it does not, {c['not_admitted_lifted_whole']}]")
+
+
 def text_lines(f: dict) -> dict:
     """Label -> aligned line, for the generic ``bench`` printer."""
     out: dict[str, str] = {"object set / grip force / closing speed":
@@ -58,7 +75,7 @@ def text_lines(f: dict) -> dict:
     for r in f.get("rows", []):
         note = f"  [{'; '.join(r['notes'])}]" if r["notes"] else ""
         out[r["config"]] = (f"lifted whole {_pct(r)}  delivered {r['mean_delivered']:.2f}/{r['k']}  "
-                            f"off table {r['left_table']}  {_fail(r)}{note}")
+                            f"off table {r['left_table']}  {_fail(r)}{note}{_statics(r)}")
     for r in f.get("thresholds", []):
         out[r["config"]] = (f"phi {r['phi_deg']:5.1f} deg (phi* {r['phi_star_deg']:.1f}, pads frictionless "
                             f"{r['phi_star_pads_frictionless_deg']:.1f}) predicted {r['predicted']:<5} "
@@ -80,6 +97,12 @@ def text_lines(f: dict) -> dict:
         out["rows: deepest contact penetration"] = _depth(f["rows_contact_depth_mm"])
         out["rows: peak object speed closing"] = _speed(f["rows_peak_speed_closing_m_s"])
         out["rows: friction cone usage"] = _cone(f.get("rows_friction_cone", {}))
+    fo = f.get("folds")
+    if fo:
+        for r in fo["rows"]:
+            out[r["config"]] = (f"admissible {_interval(r)}, predicted {r['predicted']:<8} turned {_turn(r)}"
+                                f"  {'AGREES' if r['agrees'] else 'DISAGREES'}  lifted whole {r['lifted_whole']}")
+        out["folds: agree with the chain statics"] = f"{fo['agree']} of {fo['trials']}"
     p = f.get("planner")
     if p:
         out["planner basis"] = p["basis"]
@@ -107,6 +130,16 @@ def markdown(f: dict) -> str:
         for r in f["rows"]:
             lines.append(f"| {r['config']} | {_pct(r)} | {r['mean_delivered']:.2f} / {r['k']} | {r['left_table']} | "
                          f"{_fail(r) or '-'} | {'; '.join(r['notes']) or 'as drawn'} |")
+        chains = [r for r in f["rows"] if r.get("chain_statics")]
+        if chains:
+            lines += ["", "Vertex-to-face rows of three, each draw's chain (gaps closed, offsets and yaws as drawn, "
+                      "no control noise) against the statics (`validation/chain.py`):", "",
+                      "| row | draws admitted straight | of them lifted whole | not admitted | of them lifted whole | "
+                      "not a chain |", "|---|---|---|---|---|---|"]
+            for r in chains:
+                c = r["chain_statics"]
+                lines.append(f"| {r['config']} | {c['admitted']} / {c['draws']} | {c['admitted_lifted_whole']} | "
+                             f"{c['not_admitted']} | {c['not_admitted_lifted_whole']} | {c['not_a_chain']} |")
         lines += ["", f"Off the table per 100 row grasps: {f['rows_left_table_per_100_grasps']} (target <= 1; by cause: "
                   f"{_causes(f['rows_left_table_per_100_grasps_by_cause'])}). "
                   f"Peak object speed while closing: {_speed(f['rows_peak_speed_closing_m_s'])}. "
@@ -128,6 +161,19 @@ def markdown(f: dict) -> str:
             lines.append(f"| {r['config']} | {r['mass_kg']:.3f} kg | {r['predicted']} | {_pct(r)} | "
                          f"{100 * r['agrees_with_prediction']:.0f} % |")
         lines += [""] + [f"- {n}" for n in f.get("coulomb_notes", [])] + [""]
+    fo = f.get("folds")
+    if fo:
+        lines += [f"Folds: vertex-to-face rows of three drawn exactly, the middle hinge moved across the axis to "
+                  f"{fo['fold_margin']:g} of the admissible interval's half-width inside and outside its ends; folded = "
+                  f"a prism turned more than {fo['fold_turn_deg']:g} deg over the squeeze. The statics of the chain "
+                  f"agrees in {fo['agree']} of {fo['trials']}.", "",
+                  "| row | chain inclination | admissible offsets | offset | predicted | turned | agrees | lifted whole |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in fo["rows"]:
+            lines.append(f"| {r['object_set']} {r['family']}-gon | {r['chain_inclination_deg']:.1f} deg | {_interval(r)} | "
+                         f"{r['offset_mm']:+.3f} mm | {r['predicted']} | {_turn(r)} | {'yes' if r['agrees'] else 'no'} | "
+                         f"{'yes' if r['lifted_whole'] else 'no'} |")
+        lines.append("")
     p = f.get("planner")
     if p:
         sizes = sorted(p["delivered_by_group_size"], key=int)

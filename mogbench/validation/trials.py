@@ -63,6 +63,10 @@ class PickProbe(PickWatcher):
         """'squeeze' and 'lift': pair class -> the most loaded contact's cone usage."""
         self.creep_m_s: float | None = None
         """The fastest creep of a grip contact while carried to the box (None: nothing was carried)."""
+        self.turn_deg: float | None = None
+        """The largest turn of any object about the vertical over the squeeze (None: the jaws never closed)."""
+        self._yaw0: np.ndarray | None = None
+        self._bodies = np.array(sorted(backend.h.object_body.values()), dtype=int)
         self.model = backend.model
         self._cell = backend.cell
         self._classes = geom_classes(backend.model, backend.h.object_geom_to_id)
@@ -73,7 +77,13 @@ class PickProbe(PickWatcher):
 
     def begin(self, phase: str, data: mujoco.MjData) -> None:
         if phase == "transit to the grasp":  # a new pick (the planner section probes a whole episode)
-            self.cone, self.creep_m_s = {}, None
+            self.cone, self.creep_m_s, self.turn_deg, self._yaw0 = {}, None, None, None
+        if phase == "closing" and self._yaw0 is None:
+            self._yaw0 = self._yaws(data)
+
+    def _yaws(self, data: mujoco.MjData) -> np.ndarray:
+        r = data.xmat[self._bodies]  # rows of the flattened rotation: R[1, 0] = [3], R[0, 0] = [0]
+        return np.arctan2(r[:, 3], r[:, 0])
 
     def sample(self, phase: str, data: mujoco.MjData) -> None:
         if self.cone.get("lift"):  # the carry: creep, if something is carried
@@ -82,6 +92,9 @@ class PickProbe(PickWatcher):
     def end(self, phase: str, data: mujoco.MjData, completed: bool) -> None:
         if phase == "closing":  # the cell tracks it over both closing phases of a pick, from 0 at the first
             self.peak = max(self.peak, self._cell.peak_speed)
+            if self._yaw0 is not None and len(self._bodies):
+                turn = (self._yaws(data) - self._yaw0 + np.pi) % (2 * np.pi) - np.pi
+                self.turn_deg = float(np.degrees(np.abs(turn).max()))
         # the last closing phase (the grip settle) ends the squeeze; a lift counts only if it was completed
         if phase == "closing" or (phase == "lift" and completed):
             at = "squeeze" if phase == "closing" else "lift"
@@ -142,17 +155,20 @@ def trial_seed(config: str, index: int, base_seed: int) -> int:
     return int(np.random.SeedSequence([e, index, base_seed]).generate_state(1, dtype=np.uint64)[0])
 
 
-def draw_scene(layout: RowLayout, rng: np.random.Generator | None) -> Scene:
-    """The row as a scene, centred on ROW_XY along x: gaps 0-2 mm and
-    offsets up to 2 mm / 3 deg per prism from ``rng``, none if it is None."""
-    k = layout.k
+def draw_offsets(k: int, rng: np.random.Generator | None) -> tuple[list[float], np.ndarray, np.ndarray]:
+    """(gaps, w offsets, yaw offsets) of a row of k: gaps 0-2 mm and offsets
+    up to 2 mm / 3 deg per prism, the first draws from ``rng``; none if it is None."""
     if rng is None:
-        gaps, dw, dyaw = [0.0] * (k - 1), np.zeros(k), np.zeros(k)
-    else:
-        gaps = list(rng.uniform(0.0, MAX_GAP_M, k - 1))
-        dw = rng.uniform(-MAX_W_OFFSET_M, MAX_W_OFFSET_M, k)
-        dyaw = rng.uniform(-MAX_YAW_OFFSET_RAD, MAX_YAW_OFFSET_RAD, k)
-    polys = place(layout, gaps, dw, dyaw)
+        return [0.0] * (k - 1), np.zeros(k), np.zeros(k)
+    gaps = list(rng.uniform(0.0, MAX_GAP_M, k - 1))
+    dw = rng.uniform(-MAX_W_OFFSET_M, MAX_W_OFFSET_M, k)
+    dyaw = rng.uniform(-MAX_YAW_OFFSET_RAD, MAX_YAW_OFFSET_RAD, k)
+    return gaps, dw, dyaw
+
+
+def draw_scene(layout: RowLayout, rng: np.random.Generator | None) -> Scene:
+    """The row as a scene, centred on ROW_XY along x, with ``draw_offsets``."""
+    polys = place(layout, *draw_offsets(layout.k, rng))
     allv = np.vstack(polys)
     shift = np.array([ROW_XY[0] - (allv[:, 0].min() + allv[:, 0].max()) / 2, ROW_XY[1]])
     objs = tuple(
@@ -205,6 +221,7 @@ def run_trial(t: Trial) -> dict:
         "depth_mm": probe.depth_mm,
         "cone": probe.cone_json(),
         "creep_mm_s": None if probe.creep_m_s is None else round(1000.0 * probe.creep_m_s, 3),
+        "turn_deg": None if probe.turn_deg is None else round(probe.turn_deg, 3),
     }
 
 
@@ -245,6 +262,7 @@ def run_push_trial(t: Trial) -> dict:
         "config": t.config, "index": t.index, "lifted_whole": moved <= SLID_M, "delivered": 0, "lifted": 0, "left_table": 0,
         "left_table_by_cause": {}, "failure": None if moved <= SLID_M else f"slid {1000 * moved:.0f} mm",
         "peak_speed_m_s": round(peak, 4), "mu_used": used, "depth_mm": {}, "cone": {}, "creep_mm_s": None,
+        "turn_deg": None,
     }
 
 
