@@ -1,5 +1,5 @@
-"""The statics of a vertex-to-face row of three as a two-link chain
-(``validation.chain``), against closed forms derived by hand."""
+"""The statics of a vertex-to-face row as a chain of links pinned at its
+vertex contacts (``validation.chain``), against closed forms derived by hand."""
 
 import math
 
@@ -9,14 +9,14 @@ import pytest
 from mogbench.errors import ConfigError
 from mogbench.scene.objects import ObjectSpec
 from mogbench.validation import rows as R
-from mogbench.validation.chain import Hinge, admissible_offsets, fold_margin, inclination_deg, toggle_pins
+from mogbench.validation.chain import Hinge, admissible_offsets, chain_pins, fold_margin, inclination_deg
 
 FRICTION_TO_SPARE = 1e4
 """So much that the cone leaves each hinge its whole patch at any tangential load the chain needs."""
 
 
-def pins_on_a_line(l0=0.015, l1=0.015, slope=0.0):
-    u = np.array([0.0, l0, l0 + l1])
+def pins_on_a_line(l0=0.015, l1=0.015, slope=0.0, links=None):
+    u = np.cumsum([0.0, l0, l1] if links is None else [0.0, *links])
     return np.column_stack([u, slope * u])
 
 
@@ -32,6 +32,18 @@ def test_collinear_links_hold_up_to_the_hinges_moments(l0, l1):
     assert (lo, hi) == (pytest.approx(-d_star, rel=1e-6), pytest.approx(d_star, rel=1e-6))
     if l0 == l1:
         assert d_star == pytest.approx(a[1] + (a[0] + a[2]) / 2)
+
+
+@pytest.mark.parametrize("n_links,moved", [(3, 1), (3, 2), (4, 1), (4, 2), (4, 3)])
+def test_an_inner_hinge_of_a_longer_chain_holds_up_to_two_patches(n_links, moved):
+    """Collinear pins, equal patches a, friction to spare: moving hinge j by
+    d makes m_j = m_0 + d and every other m_i = m_0 (at q = 0), so it stands
+    iff d <= 2a; a tangential load only tilts every link alike and buys
+    nothing (its running sums grow with the link count)."""
+    a = 0.5e-3
+    pins = pins_on_a_line(links=[0.015] * n_links)
+    lo, hi = admissible_offsets(pins, (Hinge(FRICTION_TO_SPARE, a),) * (n_links + 1), moved)
+    assert (lo, hi) == (pytest.approx(-2 * a, rel=1e-6), pytest.approx(2 * a, rel=1e-6))
 
 
 def test_knife_edges_allow_only_the_straight_line():
@@ -85,8 +97,12 @@ def test_offsets_are_symmetric_for_a_symmetric_chain_and_shift_with_the_middle_p
 
 def test_bad_chains_are_refused():
     hinges = (Hinge(0.5, 0.5e-3),) * 3
-    with pytest.raises(ConfigError, match="3 finite pins"):
-        admissible_offsets(np.zeros((2, 2)), hinges)
+    with pytest.raises(ConfigError, match="2 or more finite pins"):
+        admissible_offsets(np.zeros((1, 2)), hinges[:1])
+    with pytest.raises(ConfigError, match="one hinge .* per pin"):
+        admissible_offsets(pins_on_a_line(), hinges[:2])
+    with pytest.raises(ConfigError, match="pin 3 to move"):
+        admissible_offsets(pins_on_a_line(), hinges, 3)
     with pytest.raises(ConfigError, match="follow each other along u"):
         admissible_offsets(pins_on_a_line()[::-1], hinges)
     with pytest.raises(ConfigError, match="mu > 0"):
@@ -98,20 +114,22 @@ def pentagon(r=0.012):
     return np.column_stack([r * np.cos(a), r * np.sin(a)]) * [1.0, 0.8]
 
 
-def test_pins_of_a_drawn_vertex_to_face_row_are_its_contacts_and_the_pad_end():
-    lay = R.identical_row(ObjectSpec(0, pentagon(), 0.02, 0.01), "vertex-to-face", 3)
-    polys = R.place(lay, [0.0, 0.0])
-    pins = toggle_pins(polys)
-    assert pins[0] == pytest.approx(R.contact(polys[0], polys[1]).point)
-    assert pins[1] == pytest.approx(R.contact(polys[1], polys[2]).point)
-    assert pins[2][0] == pytest.approx(polys[2][:, 0].max())
-    # an exactly drawn row puts its three vertices on one line
-    assert fold_margin(pins, (Hinge(0.5, 0.0),) * 3) == pytest.approx(0.0, abs=1e-9)
+@pytest.mark.parametrize("k", [2, 3, 4])
+def test_pins_of_a_drawn_vertex_to_face_row_are_its_contacts_and_the_pad_end(k):
+    lay = R.identical_row(ObjectSpec(0, pentagon(), 0.02, 0.01), "vertex-to-face", k)
+    polys = R.place(lay, [0.0] * (k - 1))
+    pins = chain_pins(polys)
+    assert len(pins) == k
+    for i in range(k - 1):
+        assert pins[i] == pytest.approx(R.contact(polys[i], polys[i + 1]).point)
+    assert pins[-1][0] == pytest.approx(polys[-1][:, 0].max())
+    # an exactly drawn row puts its vertices on one line
+    assert fold_margin(pins, (Hinge(0.5, 0.0),) * k) == pytest.approx(0.0, abs=1e-9)
     assert math.isfinite(inclination_deg(pins))
 
 
 def test_a_face_to_face_row_is_not_a_chain_of_hinges():
     sq = np.array([[-0.01, -0.01], [0.01, -0.01], [0.01, 0.01], [-0.01, 0.01]])
     lay = R.identical_row(ObjectSpec(0, sq, 0.02, 0.01), "face-to-face", 3)
-    with pytest.raises(ConfigError, match="two vertex-to-face contacts"):
-        toggle_pins(R.place(lay, [0.0, 0.0]))
+    with pytest.raises(ConfigError, match="vertex-to-face contacts only"):
+        chain_pins(R.place(lay, [0.0, 0.0]))

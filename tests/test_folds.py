@@ -48,7 +48,7 @@ def test_rows_fold_where_the_chain_statics_says_in_both_object_sets(tmp_path):
     from mogbench.validation.bench import run_bench
 
     md = tmp_path / "folds.md"
-    f = run_bench(_args(argv=["--json", "--sections", "folds", "--families", "6", "--workers", "2",
+    f = run_bench(_args(argv=["--json", "--sections", "folds", "--families", "6", "--k", "3", "--workers", "2",
                               "--markdown", str(md)]))
     json.dumps(f)
     fo = f["folds"]
@@ -60,11 +60,25 @@ def test_rows_fold_where_the_chain_statics_says_in_both_object_sets(tmp_path):
     assert all(r["hinges"][0] == {"mu": 0.1, "patch_mm": 0.02} for r in lows)
     assert "The statics of the chain agrees in 8 of 8" in md.read_text()
 
-    rows, trials = F.fold_rows({7: representative(7)}, {"low-friction": (Hinge(0.1, 2e-5), Hinge(0.1, 2e-5),
-                                                                         Hinge(0.8, 1e-3))}, 60.0, 0)
+    assert fo["by_k"] == {"3": {"agree": 8, "trials": 8}}
+
+    rows, trials = F.fold_rows({7: representative(7)}, {"low-friction": (Hinge(0.1, 2e-5), Hinge(0.8, 1e-3))},
+                               60.0, 0, ks=(3,))
     assert [r["admissible_offset_mm"] for r in rows] == [None] and rows[0]["chain_inclination_deg"] < -15
     (r,) = run_trials(trials, 1)
     assert r["turn_deg"] > F.FOLD_TURN_DEG, r
+
+
+@pytest.mark.slow
+def test_a_row_of_four_folds_where_its_three_link_chain_says():
+    """Pentagons, frictional: three links, hinge 1 moved; the bound is about
+    2a = 1 mm (two hinges' patches), not the row of three's 1.25 mm."""
+    rows, trials = F.fold_rows({5: representative(5)}, {"frictional": (Hinge(0.5, 5e-4), Hinge(1.0, 1e-3))},
+                               60.0, 0, ks=(4,))
+    lo, hi = rows[0]["admissible_offset_mm"]
+    assert 0.9 < -lo < 1.0 and 0.9 < hi < 1.0
+    s = F.summarise(rows, {r["config"]: [res] for r, res in zip(rows, run_trials(trials, 2))})
+    assert s["agree"] == s["trials"] == 4, [(r["offset_mm"], r["turn_deg"]) for r in s["rows"]]
 
 
 def test_the_statics_of_the_draws_counts_each_draw_by_what_it_admits():

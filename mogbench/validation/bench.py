@@ -11,9 +11,10 @@ Sections:
   coulomb     squares hanging on the pads at 1.5 and 0.6 times the
               pad-object threshold mass (tests/test_mujoco_friction.py)
   planner     the method's chosen grasps on benchmark scenes (or --from-run)
-  folds       vertex-to-face rows of three drawn exactly with the middle prism
-              just inside and just outside the offsets at which the statics
-              of their chain (``chain``) lets them stay straight, both sets
+  folds       vertex-to-face rows of three and four (--k) drawn exactly with
+              the second prism just inside and just outside the offsets at
+              which the statics of their chain (``chain``) lets them stay
+              straight, both sets
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--exact", action="store_true",
                    help="rows drawn exactly: no gaps, offsets or control noise (the arrangement's mechanics alone)")
     p.add_argument("--fold-margin", type=float, default=None,
-                   help="folds section: how far inside and outside its admissible offsets the middle hinge is put, "
+                   help="folds section: how far inside and outside its admissible offsets the second prism's hinge is put, "
                         "as a share of the interval's half-width (default 0.2)")
     p.add_argument("--method", default="mognet", help="planner section: method (default mognet)")
     p.add_argument("--planner-scenes", type=int, default=3, help="planner section: benchmark scenes (default 3)")
@@ -219,20 +220,24 @@ def _cell_mu(object_set: str, materials_file: Path | None = None) -> dict[str, f
     return _cell_friction(object_set, materials_file)[0]
 
 
+def _cell_hinges(object_set: str, materials_file: Path | None = None):
+    """A vertex contact's hinge between two prisms and at a pad (``chain.Hinge``), from the compiled cell."""
+    from .chain import Hinge
+
+    mu, patch = _cell_friction(object_set, materials_file)
+    return Hinge(mu["object-object"], patch["object-object"]), Hinge(mu["pad-object"], patch["pad-object"])
+
+
 def _fold_trials(args, families):
     """Both object sets' fold rows (``folds``), their hinges read from the compiled cell."""
-    from .chain import Hinge
     from .folds import fold_rows
 
-    hinges = {}
-    for oset in ("frictional", "low-friction"):
-        mu, patch = _cell_friction(oset, args.materials)
-        between = Hinge(mu["object-object"], patch["object-object"])
-        hinges[oset] = (between, between, Hinge(mu["pad-object"], patch["pad-object"]))
+    hinges = {oset: _cell_hinges(oset, args.materials) for oset in ("frictional", "low-friction")}
     from .folds import FOLD_MARGIN
 
     margin = FOLD_MARGIN if getattr(args, "fold_margin", None) is None else args.fold_margin
-    return fold_rows({f: representative(f) for f in families}, hinges, args.grip_force, args.seed, margin)
+    ks = tuple(k for k in _ints(args.k, "--k") if k >= 3)
+    return fold_rows({f: representative(f) for f in families}, hinges, args.grip_force, args.seed, margin, ks)
 
 
 def _summary(results: list[dict]) -> dict:
@@ -257,22 +262,19 @@ def _summary(results: list[dict]) -> dict:
     }
 
 
-def _add_chain_statics(rows: list[dict], layouts: dict, trials: list, by_cfg: dict[str, list[dict]], args) -> None:
-    """To each vertex-to-face row of three, what the statics of its chain
-    says of its draws (``folds.chain_statics_of_draws``), its hinges read
-    from the compiled cell of the rows' object set."""
-    from .chain import Hinge
-    from .folds import chain_statics_of_draws
+def _add_chain_statics(rows: list[dict], trials: list, by_cfg: dict[str, list[dict]], args) -> None:
+    """To each vertex-to-face row, what the statics of its chain says of its
+    draws (``folds.chain_statics_of_draws``), its hinges read from the
+    compiled cell of the rows' object set."""
+    from .folds import chain_statics_of_draws, row_hinges
 
-    chains = [r for r in rows if r["arrangement"] == "vertex-to-face" and r["k"] == 3]
+    chains = [r for r in rows if r["arrangement"] == "vertex-to-face"]
     if not chains:
         return
-    mu, patch = _cell_friction(args.object_set, args.materials)
-    between = Hinge(mu["object-object"], patch["object-object"])
-    hinges = (between, between, Hinge(mu["pad-object"], patch["pad-object"]))
+    between, pad = _cell_hinges(args.object_set, args.materials)
     for r in chains:
         mine = [t for t in trials if t.config == r["config"]]
-        r["chain_statics"] = chain_statics_of_draws(mine, by_cfg[r["config"]], hinges)
+        r["chain_statics"] = chain_statics_of_draws(mine, by_cfg[r["config"]], row_hinges(between, pad, r["k"]))
 
 
 def _causes(by_cause) -> dict[str, int]:
@@ -429,8 +431,7 @@ def run_bench(args: argparse.Namespace) -> dict:
              "notes": list(lay.notes), **_summary(by_cfg[name])}
             for name, lay in parts["rows"].items()
         ]
-        _add_chain_statics(figures["rows"], parts["rows"], [t for t in trials if t.config in parts["rows"]],
-                           by_cfg, args)
+        _add_chain_statics(figures["rows"], [t for t in trials if t.config in parts["rows"]], by_cfg, args)
     for key in ("thresholds", "coulomb"):
         if key in parts:
             rows = parts[key][0] if key == "thresholds" else parts[key]

@@ -1,9 +1,9 @@
 """The ``folds`` section of ``bench holds``: does a row fold where the
 statics of its chain says it must?
 
-Each family's vertex-to-face row of three (``rows.identical_row``) is drawn
-exactly (no gaps, offsets or control noise), and its middle prism is moved
-across the closing axis, along w, so that its vertex (the middle hinge)
+Each family's vertex-to-face rows of three and four (``rows.identical_row``)
+are drawn exactly (no gaps, offsets or control noise), and the second prism
+is moved across the closing axis, along w, so that its vertex (hinge 1)
 stands just inside and just outside the offsets at which the chain can stay
 straight (``chain.admissible_offsets``, with the hinges' friction and edge
 patches read from the compiled cell): 1 - FOLD_MARGIN and 1 + FOLD_MARGIN
@@ -23,27 +23,39 @@ import numpy as np
 
 from mogbench.errors import ConfigError
 
-from .chain import Hinge, admissible_offsets, fold_margin, inclination_deg, toggle_pins
+from .chain import Hinge, admissible_offsets, chain_pins, fold_margin, inclination_deg
 from .rows import RowLayout, identical_row, place
 from .trials import Trial, draw_offsets, trial_seed
 
 FOLD_MARGIN = 0.2
-"""Where the middle hinge is put: (1 -/+ FOLD_MARGIN) of the way from the
+"""Where hinge 1 is put: (1 -/+ FOLD_MARGIN) of the way from the
 admissible interval's centre to its ends, a fifth inside and a fifth outside
 (``bench holds --fold-margin``)."""
 FOLD_TURN_DEG = 2.0
-"""A straight row's prisms turn by at most 0.2 deg over the squeeze, a folded
-row's by 7-150 deg (measured on these rows, 2026-12-24): ten times the one, a
-third of the least of the other."""
+"""A straight row's prisms turn by at most 0.6 deg over the squeeze, a folded
+row's by 5.9-153 deg (measured on these rows of three and four, 2026-12-24):
+three times the one, a third of the least of the other."""
+
+
+MOVED = 1
+"""The prism moved, and so the hinge: the second prism's vertex, the first
+hinge free to move (the first prism lies on its pad)."""
+FOLD_KS = (3, 4)
+"""Rows of two have no hinge free to move across the axis: their one link hangs between the pads' friction."""
+
+
+def row_hinges(between: Hinge, pad: Hinge, k: int) -> tuple[Hinge, ...]:
+    """The hinges of a vertex-to-face row of k: k - 1 between prisms, then the pad's."""
+    return (between,) * (k - 1) + (pad,)
 
 
 def offset_row(layout: RowLayout, offset_m: float) -> RowLayout:
-    """``layout`` with its middle prism moved ``offset_m`` along w."""
-    if layout.k != 3:
-        raise ConfigError(f"{layout.name}: a fold row has three prisms, got {layout.k}")
+    """``layout`` with its second prism moved ``offset_m`` along w."""
+    if layout.k < 3:
+        raise ConfigError(f"{layout.name}: a fold row has three or more prisms, got {layout.k}")
     w = list(layout.w)
-    w[1] += offset_m
-    return dataclasses.replace(layout, name=f"{layout.name} middle {1000 * offset_m:+.3f} mm", w=tuple(w))
+    w[MOVED] += offset_m
+    return dataclasses.replace(layout, name=f"{layout.name} prism {MOVED} {1000 * offset_m:+.3f} mm", w=tuple(w))
 
 
 def fold_offsets(interval: tuple[float, float] | None, margin: float = FOLD_MARGIN) -> list[tuple[float, str]]:
@@ -56,30 +68,33 @@ def fold_offsets(interval: tuple[float, float] | None, margin: float = FOLD_MARG
     return [(centre + s * f * half, "straight" if f < 1 else "folds") for f in (1 - margin, 1 + margin) for s in (-1, 1)]
 
 
-def fold_rows(specs: dict[int, object], hinges: dict[str, tuple[Hinge, Hinge, Hinge]], grip_force: float,
-              seed: int, margin: float = FOLD_MARGIN) -> tuple[list[dict], list[Trial]]:
+def fold_rows(specs: dict[int, object], hinges: dict[str, tuple[Hinge, Hinge]], grip_force: float,
+              seed: int, margin: float = FOLD_MARGIN, ks: tuple[int, ...] = FOLD_KS) -> tuple[list[dict], list[Trial]]:
     """The rows to draw and their trials: ``specs`` maps a family to its
-    representative object, ``hinges`` an object set to its three hinges."""
+    representative object, ``hinges`` an object set to its hinges between
+    prisms and at the pad."""
     fold_offsets(None, margin)  # a bad margin, before any statics
     rows, trials = [], []
-    for oset, hs in hinges.items():
-        for fam, spec in specs.items():
-            base = identical_row(spec, "vertex-to-face", 3)
-            pins = toggle_pins(place(base, [0.0, 0.0]))
-            interval = admissible_offsets(pins, hs)
-            for offset, predicted in fold_offsets(interval, margin):
-                lay = offset_row(base, offset)
-                toggle_pins(place(lay, [0.0, 0.0]))  # still two vertex-to-face contacts, or refuse
-                cfg = f"fold {oset} {lay.name}"
-                rows.append({
-                    "config": cfg, "object_set": oset, "family": fam, "object_id": spec.id,
-                    "chain_inclination_deg": round(inclination_deg(pins), 2),
-                    "link_lengths_mm": np.round(1000 * np.diff(pins[:, 0]), 2).tolist(),
-                    "hinges": [{"mu": h.mu, "patch_mm": round(1000 * h.patch_m, 4)} for h in hs],
-                    "admissible_offset_mm": None if interval is None else [round(1000 * x, 4) for x in interval],
-                    "offset_mm": round(1000 * offset, 4), "margin": margin, "predicted": predicted})
-                trials.append(Trial(cfg, 0, lay, oset, grip_force, trial_seed(cfg, 0, seed), jitter=False,
-                                    control_noise=False))
+    for oset, (between, pad) in hinges.items():
+        for k in ks:
+            hs = row_hinges(between, pad, k)
+            for fam, spec in specs.items():
+                base = identical_row(spec, "vertex-to-face", k)
+                pins = chain_pins(place(base, [0.0] * (k - 1)))
+                interval = admissible_offsets(pins, hs, MOVED)
+                for offset, predicted in fold_offsets(interval, margin):
+                    lay = offset_row(base, offset)
+                    chain_pins(place(lay, [0.0] * (k - 1)))  # still vertex-to-face contacts only, or refuse
+                    cfg = f"fold {oset} {lay.name}"
+                    rows.append({
+                        "config": cfg, "object_set": oset, "family": fam, "k": k, "object_id": spec.id,
+                        "chain_inclination_deg": round(inclination_deg(pins), 2),
+                        "link_lengths_mm": np.round(1000 * np.diff(pins[:, 0]), 2).tolist(),
+                        "hinges": [{"mu": h.mu, "patch_mm": round(1000 * h.patch_m, 4)} for h in hs],
+                        "admissible_offset_mm": None if interval is None else [round(1000 * x, 4) for x in interval],
+                        "offset_mm": round(1000 * offset, 4), "margin": margin, "predicted": predicted})
+                    trials.append(Trial(cfg, 0, lay, oset, grip_force, trial_seed(cfg, 0, seed), jitter=False,
+                                        control_noise=False))
     return rows, trials
 
 
@@ -93,11 +108,14 @@ def summarise(rows: list[dict], by_cfg: dict[str, list[dict]]) -> dict:
         out.append({**row, "turn_deg": turn, "folded": folded,
                     "agrees": folded == (row["predicted"] == "folds"),
                     "lifted_whole": r["lifted_whole"], "failure": r["failure"]})
-    return {"fold_turn_deg": FOLD_TURN_DEG, "fold_margin": rows[0]["margin"] if rows else None, "rows": out, "agree": sum(r["agrees"] for r in out), "trials": len(out)}
+    by_k = {str(k): {"agree": sum(r["agrees"] for r in out if r["k"] == k), "trials": sum(r["k"] == k for r in out)}
+            for k in sorted({r["k"] for r in out})}
+    return {"fold_turn_deg": FOLD_TURN_DEG, "fold_margin": rows[0]["margin"] if rows else None, "rows": out,
+            "agree": sum(r["agrees"] for r in out), "trials": len(out), "by_k": by_k}
 
 
-def chain_statics_of_draws(trials: list[Trial], results: list[dict], hinges: tuple[Hinge, Hinge, Hinge]) -> dict:
-    """The statics on the jittered draws of a vertex-to-face row of three:
+def chain_statics_of_draws(trials: list[Trial], results: list[dict], hinges: tuple[Hinge, ...]) -> dict:
+    """The statics on the jittered draws of a vertex-to-face row:
     each trial's row as drawn (``trials.draw_offsets`` from its seed), its
     gaps closed, its offsets and yaws kept, the control noise left out (it
     turns the jaws, not the row's hinges); how many draws the chain admits
@@ -107,7 +125,7 @@ def chain_statics_of_draws(trials: list[Trial], results: list[dict], hinges: tup
     for t, r in zip(trials, results):
         _, dw, dyaw = draw_offsets(t.layout.k, np.random.default_rng(t.seed) if t.jitter else None)
         try:
-            pins = toggle_pins(place(t.layout, [0.0] * (t.layout.k - 1), dw, dyaw))
+            pins = chain_pins(place(t.layout, [0.0] * (t.layout.k - 1), dw, dyaw))
         except ConfigError:
             other += 1
             continue

@@ -56,6 +56,10 @@ def _interval(r: dict) -> str:
     return "none" if a is None else f"{a[0]:+.3f}..{a[1]:+.3f} mm"
 
 
+def _by_k(fo: dict) -> str:
+    return ", ".join(f"k = {k}: {v['agree']} of {v['trials']}" for k, v in fo.get("by_k", {}).items())
+
+
 def _turn(r: dict) -> str:
     return "-" if r["turn_deg"] is None else f"{r['turn_deg']:.1f} deg"
 
@@ -102,7 +106,7 @@ def text_lines(f: dict) -> dict:
         for r in fo["rows"]:
             out[r["config"]] = (f"admissible {_interval(r)}, predicted {r['predicted']:<8} turned {_turn(r)}"
                                 f"  {'AGREES' if r['agrees'] else 'DISAGREES'}  lifted whole {r['lifted_whole']}")
-        out["folds: agree with the chain statics"] = f"{fo['agree']} of {fo['trials']}"
+        out["folds: agree with the chain statics"] = f"{fo['agree']} of {fo['trials']} ({_by_k(fo)})"
     p = f.get("planner")
     if p:
         out["planner basis"] = p["basis"]
@@ -132,7 +136,7 @@ def markdown(f: dict) -> str:
                          f"{_fail(r) or '-'} | {'; '.join(r['notes']) or 'as drawn'} |")
         chains = [r for r in f["rows"] if r.get("chain_statics")]
         if chains:
-            lines += ["", "Vertex-to-face rows of three, each draw's chain (gaps closed, offsets and yaws as drawn, "
+            lines += ["", "Vertex-to-face rows, each draw's chain (gaps closed, offsets and yaws as drawn, "
                       "no control noise) against the statics (`validation/chain.py`):", "",
                       "| row | draws admitted straight | of them lifted whole | not admitted | of them lifted whole | "
                       "not a chain |", "|---|---|---|---|---|---|"]
@@ -163,14 +167,14 @@ def markdown(f: dict) -> str:
         lines += [""] + [f"- {n}" for n in f.get("coulomb_notes", [])] + [""]
     fo = f.get("folds")
     if fo:
-        lines += [f"Folds: vertex-to-face rows of three drawn exactly, the middle hinge moved across the axis to "
+        lines += [f"Folds: vertex-to-face rows drawn exactly, the second prism's hinge moved across the axis to "
                   f"{fo['fold_margin']:g} of the admissible interval's half-width inside and outside its ends; folded = "
                   f"a prism turned more than {fo['fold_turn_deg']:g} deg over the squeeze. The statics of the chain "
-                  f"agrees in {fo['agree']} of {fo['trials']}.", "",
+                  f"agrees in {fo['agree']} of {fo['trials']} ({_by_k(fo)}).", "",
                   "| row | chain inclination | admissible offsets | offset | predicted | turned | agrees | lifted whole |",
                   "|---|---|---|---|---|---|---|---|"]
         for r in fo["rows"]:
-            lines.append(f"| {r['object_set']} {r['family']}-gon | {r['chain_inclination_deg']:.1f} deg | {_interval(r)} | "
+            lines.append(f"| {r['object_set']} {r['family']}-gon k={r['k']} | {r['chain_inclination_deg']:.1f} deg | {_interval(r)} | "
                          f"{r['offset_mm']:+.3f} mm | {r['predicted']} | {_turn(r)} | {'yes' if r['agrees'] else 'no'} | "
                          f"{'yes' if r['lifted_whole'] else 'no'} |")
         lines.append("")
