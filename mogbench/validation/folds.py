@@ -118,7 +118,9 @@ def chain_statics_of_draws(trials: list[Trial], results: list[dict], hinges: tup
     """The statics on the jittered draws of a vertex-to-face row:
     each trial's row as drawn (``trials.draw_offsets`` from its seed), its
     gaps closed, its offsets and yaws kept, the control noise left out (it
-    turns the jaws, not the row's hinges); how many draws the chain admits
+    turns the jaws, not the row's hinges), every contact normal taken along
+    the closing axis (the yaws tilt them by up to 3 deg, a first-order
+    approximation of ``chain``'s); how many draws the chain admits
     straight and how often each kind was lifted whole. A draw whose
     neighbours no longer meet vertex to face is counted apart."""
     admitted, refused, other = [], [], 0
