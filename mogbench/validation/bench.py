@@ -66,9 +66,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-mixed", action="store_true", help="leave out the mixed rows")
     p.add_argument("--exact", action="store_true",
                    help="rows drawn exactly: no gaps, offsets or control noise (the arrangement's mechanics alone)")
+    # default None, resolved to folds.FOLD_MARGIN when the section runs: importing folds here would load
+    # MuJoCo into every command's start-up, since every parser is built at start
     p.add_argument("--fold-margin", type=float, default=None,
                    help="folds section: how far inside and outside its admissible offsets the second prism's hinge is put, "
-                        "as a share of the interval's half-width (default 0.2)")
+                        "as a share of the interval's half-width (default 0.2, folds.FOLD_MARGIN)")
     p.add_argument("--method", default="mognet", help="planner section: method (default mognet)")
     p.add_argument("--planner-scenes", type=int, default=3, help="planner section: benchmark scenes (default 3)")
     p.add_argument("--planner-attempts", type=int, default=10, help="planner section: attempts per scene (default 10)")
@@ -230,12 +232,10 @@ def _cell_hinges(object_set: str, materials_file: Path | None = None):
 
 def _fold_trials(args, families):
     """Both object sets' fold rows (``folds``), their hinges read from the compiled cell."""
-    from .folds import fold_rows
+    from .folds import FOLD_MARGIN, fold_rows
 
     hinges = {oset: _cell_hinges(oset, args.materials) for oset in ("frictional", "low-friction")}
-    from .folds import FOLD_MARGIN
-
-    margin = FOLD_MARGIN if getattr(args, "fold_margin", None) is None else args.fold_margin
+    margin = FOLD_MARGIN if args.fold_margin is None else args.fold_margin
     ks = tuple(k for k in _ints(args.k, "--k") if k >= 3)
     return fold_rows({f: representative(f) for f in families}, hinges, args.grip_force, args.seed, margin, ks)
 
@@ -272,9 +272,12 @@ def _add_chain_statics(rows: list[dict], trials: list, by_cfg: dict[str, list[di
     if not chains:
         return
     between, pad = _cell_hinges(args.object_set, args.materials)
+    by_config: dict[str, list] = {}
+    for t in trials:
+        by_config.setdefault(t.config, []).append(t)
     for r in chains:
-        mine = [t for t in trials if t.config == r["config"]]
-        r["chain_statics"] = chain_statics_of_draws(mine, by_cfg[r["config"]], row_hinges(between, pad, r["k"]))
+        r["chain_statics"] = chain_statics_of_draws(by_config[r["config"]], by_cfg[r["config"]],
+                                                    row_hinges(between, pad, r["k"]))
 
 
 def _causes(by_cause) -> dict[str, int]:

@@ -58,10 +58,14 @@ def offset_row(layout: RowLayout, offset_m: float) -> RowLayout:
     return dataclasses.replace(layout, name=f"{layout.name} prism {MOVED} {1000 * offset_m:+.3f} mm", w=tuple(w))
 
 
-def fold_offsets(interval: tuple[float, float] | None, margin: float = FOLD_MARGIN) -> list[tuple[float, str]]:
-    """(offset, predicted) pairs to draw for an admissible interval."""
+def check_margin(margin: float) -> None:
     if not 0 < margin < 1:
         raise ConfigError(f"--fold-margin must lie strictly between 0 and 1, got {margin!r}")
+
+
+def fold_offsets(interval: tuple[float, float] | None, margin: float = FOLD_MARGIN) -> list[tuple[float, str]]:
+    """(offset, predicted) pairs to draw for an admissible interval."""
+    check_margin(margin)
     if interval is None:
         return [(0.0, "folds")]
     centre, half = (interval[0] + interval[1]) / 2, (interval[1] - interval[0]) / 2
@@ -73,7 +77,7 @@ def fold_rows(specs: dict[int, object], hinges: dict[str, tuple[Hinge, Hinge]], 
     """The rows to draw and their trials: ``specs`` maps a family to its
     representative object, ``hinges`` an object set to its hinges between
     prisms and at the pad."""
-    fold_offsets(None, margin)  # a bad margin, before any statics
+    check_margin(margin)  # before any statics
     rows, trials = [], []
     for oset, (between, pad) in hinges.items():
         for k in ks:

@@ -42,19 +42,28 @@ def pair_class(a: str, b: str) -> str | None:
     return key if key in PAIR_CLASSES else None
 
 
-def pair_friction(model: mujoco.MjModel, g1: int, g2: int) -> tuple[float, float, float]:
-    """Sliding, torsional and rolling friction MuJoCo uses between two
-    geoms: an explicit <pair>'s if there is one, else the higher-priority
+def _pair_params(model: mujoco.MjModel, g1: int, g2: int) -> tuple[tuple[float, float, float], int]:
+    """((sliding, torsional, rolling) friction, condim) MuJoCo uses between
+    two geoms: an explicit <pair>'s if there is one, else the higher-priority
     geom's, else the larger of each (MuJoCo documentation, "Contact
     parameters")."""
     for p in range(model.npair):
         if {int(model.pair_geom1[p]), int(model.pair_geom2[p])} == {g1, g2}:
             f = model.pair_friction[p]
-            return float(f[0]), float(f[2]), float(f[3])
+            return (float(f[0]), float(f[2]), float(f[3])), int(model.pair_dim[p])
     p1, p2 = model.geom_priority[g1], model.geom_priority[g2]
-    f = model.geom_friction[g1 if p1 > p2 else g2] if p1 != p2 else np.maximum(model.geom_friction[g1],
-                                                                                 model.geom_friction[g2])
-    return float(f[0]), float(f[1]), float(f[2])
+    if p1 != p2:
+        g = g1 if p1 > p2 else g2
+        f, condim = model.geom_friction[g], model.geom_condim[g]
+    else:
+        f = np.maximum(model.geom_friction[g1], model.geom_friction[g2])
+        condim = max(model.geom_condim[g1], model.geom_condim[g2])
+    return (float(f[0]), float(f[1]), float(f[2])), int(condim)
+
+
+def pair_friction(model: mujoco.MjModel, g1: int, g2: int) -> tuple[float, float, float]:
+    """Sliding, torsional and rolling friction MuJoCo uses between two geoms (``_pair_params``)."""
+    return _pair_params(model, g1, g2)[0]
 
 
 def pair_mu(model: mujoco.MjModel, g1: int, g2: int) -> float:
@@ -66,14 +75,9 @@ def pair_patch(model: mujoco.MjModel, g1: int, g2: int) -> float:
     """The edge patch [m] of a pair: the rolling friction MuJoCo uses between
     two geoms, which bounds the moment about a contact's tangent axes (the
     vertical edge among them) at patch x N; 0 unless the pair's contacts
-    have all six dimensions (condim: the higher priority's, else the larger)."""
-    for p in range(model.npair):
-        if {int(model.pair_geom1[p]), int(model.pair_geom2[p])} == {g1, g2}:
-            return pair_friction(model, g1, g2)[2] if model.pair_dim[p] == 6 else 0.0
-    p1, p2 = model.geom_priority[g1], model.geom_priority[g2]
-    condim = model.geom_condim[g1 if p1 > p2 else g2] if p1 != p2 else max(model.geom_condim[g1],
-                                                                            model.geom_condim[g2])
-    return pair_friction(model, g1, g2)[2] if condim == 6 else 0.0
+    have all six dimensions (condim, resolved like the friction)."""
+    friction, condim = _pair_params(model, g1, g2)
+    return friction[2] if condim == 6 else 0.0
 
 
 def _class_pairs(model: mujoco.MjModel, object_geoms) -> dict[str, tuple[int, int]]:
