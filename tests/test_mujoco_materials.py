@@ -2,7 +2,9 @@
 rules must produce exactly the pair values of ``materials``, read back from
 the contacts MuJoCo built during a real grasp; bad materials are refused."""
 
+import json
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -173,6 +175,10 @@ def test_contact_stiffness_by_pair_class_is_what_mujoco_uses_and_sets_the_penetr
         ({"solver": {"noslip_iterations": 2.5}}, "solver.noslip_iterations"),
         ({"solver": {"noslip_iterations": -1}}, "solver.noslip_iterations"),
         ({"solver": {"iterations": 10}}, "solver: expected a table with noslip_iterations"),
+        ({"solver": {"noslip_tolerance": 0.0}}, "solver.noslip_tolerance: 0.0 is outside 1e-15-0.001"),
+        ({"solver": {"noslip_tolerance": 0.01}}, "solver.noslip_tolerance: 0.01 is outside"),
+        ({"solver": {"noslip_tolerance": math.nan}}, "solver.noslip_tolerance"),
+        ({"solver": {"noslip_tolerance": "1e-10"}}, "solver.noslip_tolerance: expected a number"),
     ],
 )
 def test_bad_materials_are_refused_naming_the_field(doc, field):
@@ -201,6 +207,45 @@ def test_a_pad_edge_radius_is_its_own_cell_and_square_edges_are_the_cell_as_befo
         assert list(b.model.geom(g).friction) == list(b.model.geom("left_pad").friction)
     b.set_pair_friction("pad-object", 0.7)
     assert b.model.geom("right_pad_edge_1").friction[0] == pytest.approx(0.7)
+
+
+def test_a_noslip_tolerance_reaches_mujoco_and_is_its_own_cell(tmp_path):
+    from dataclasses import replace
+
+    f = tmp_path / "converged.toml"
+    f.write_text("[materials.solver]\nnoslip_iterations = 400\nnoslip_tolerance = 1e-10\n")
+    cell = materials.load_materials(f)
+    assert (cell.noslip_iterations, cell.noslip_tolerance) == (400, 1e-10)
+    b = MujocoBackend(uncertainty=Uncertainty.none(), materials_table=cell)
+    b.reset(Scene((square(0, CX),)), np.random.default_rng(0))
+    assert (b.model.opt.noslip_iterations, b.model.opt.noslip_tolerance) == (400, 1e-10)
+    default = MujocoBackend(uncertainty=Uncertainty.none())
+    default.reset(Scene((square(0, CX),)), np.random.default_rng(0))
+    assert default.model.opt.noslip_tolerance == mujoco.MjOption().noslip_tolerance  # MuJoCo's own
+    # another tolerance is another cell; none set is the default's digest as it was before the tolerance
+    # could be set (the committed CI baseline's), so the results written since remain this cell's
+    assert materials.cell_digest(cell) != materials.cell_digest(replace(cell, noslip_tolerance=None))
+    baseline = json.loads((Path(__file__).parents[1] / "experiments" / "ci_baseline.json").read_text())
+    assert materials.cell_digest() == baseline["cell"]
+
+
+@pytest.mark.slow
+def test_a_row_held_near_its_fold_bound_is_carried_only_with_the_noslip_pass_converged():
+    """At MuJoCo's tolerance the noslip pass stops while the hinges of this
+    vertex-to-face row of three pentagons still creep: lifted whole, it folds
+    in transit (3.5 s after the jaws closed) and its prisms fall short of the box.
+    Converged (experiments/cells/noslip-converged.toml), the same draw is delivered whole."""
+    from dataclasses import replace
+
+    from mogbench.validation.bench import row_trial
+    from mogbench.validation.trials import run_trials
+
+    t = row_trial("vertex-to-face 5-gon k=3", 19)
+    cell = Path(__file__).parents[1] / "experiments" / "cells" / "noslip-converged.toml"
+    default, converged = run_trials([t, replace(t, materials=str(cell))], 2)
+    assert default["lifted"] == 3 and default["delivered"] < 3
+    assert default["left_table_by_cause"].get("dropped while carried", 0) >= 1
+    assert converged["lifted"] == 3 and converged["delivered"] == 3 and converged["left_table"] == 0
 
 
 def test_a_materials_file_that_is_not_toml_is_refused(tmp_path):

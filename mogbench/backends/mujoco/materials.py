@@ -216,6 +216,14 @@ creeping at ~1 deg/s until they folded in transit; 50 converge on them (the
 exact 7-gon row turns 0.5 deg and is delivered), and the pass stops early at
 MuJoCo's noslip_tolerance when it converges sooner."""
 NOSLIP_RANGE = (0, 1000)
+NOSLIP_TOLERANCE_RANGE = (1e-15, 1e-3)
+"""The noslip pass's stopping tolerance, when a materials file sets one
+(``[materials.solver] noslip_tolerance``; None: MuJoCo's default, 1e-6).
+The pass stops when an iteration improves its cost by less than this
+(relative), which can be before the rolling dimensions of a long chain of
+vertex contacts have converged: rows held in the default cell creep about
+their hinges until they fold, seconds after the grip closed, whatever the
+arm does meanwhile (docs/mujoco.md, "Rows that fold while carried")."""
 
 PAD_EDGE_RADIUS_M = 0.0
 """Radius of the pads' vertical edges, at the sides of the 22 mm band [m]
@@ -243,6 +251,8 @@ class CellMaterials:
     drive_inertia_kg: float = DRIVE_INERTIA_KG
     noslip_iterations: int = NOSLIP_ITERATIONS
     pad_edge_radius_m: float = PAD_EDGE_RADIUS_M
+    noslip_tolerance: float | None = None
+    """None: MuJoCo's own (NOSLIP_TOLERANCE_RANGE)."""
 
 
 DEFAULT_CELL_MATERIALS = CellMaterials(DEFAULT_MATERIALS)
@@ -262,24 +272,29 @@ def object_material(object_set: str, cell: CellMaterials | None = None) -> Objec
 def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
     """The default materials with the values of a materials document replaced:
     ``{set: {pair-class: {mu: .., edge_patch_m: .., source: ..}}, gripper:
-    {drive_inertia_kg: .., pad_edge_radius_m: ..}, solver: {noslip_iterations: ..}}``. Every key is checked; a bad one is a
+    {drive_inertia_kg: .., pad_edge_radius_m: ..}, solver: {noslip_iterations: .., noslip_tolerance: ..}}``. Every key is checked; a bad one is a
     ConfigError naming ``where`` and the field."""
     if not isinstance(doc, Mapping):
         raise ConfigError(f"{where}: expected a table of object sets, got {type(doc).__name__}")
     out = dict(DEFAULT_MATERIALS)
     inertia = DRIVE_INERTIA_KG
     noslip = NOSLIP_ITERATIONS
+    noslip_tolerance = None
     edge_radius = PAD_EDGE_RADIUS_M
     for set_name, pairs in doc.items():
         if set_name == "solver":
-            if not isinstance(pairs, Mapping) or set(pairs) - {"noslip_iterations", "source"}:
-                raise ConfigError(f"{where}.solver: expected a table with noslip_iterations (and source)")
+            if not isinstance(pairs, Mapping) or set(pairs) - {"noslip_iterations", "noslip_tolerance", "source"}:
+                raise ConfigError(f"{where}.solver: expected a table with noslip_iterations, noslip_tolerance "
+                                  "(and source)")
             if "noslip_iterations" in pairs:
                 v = pairs["noslip_iterations"]
                 if isinstance(v, bool) or not isinstance(v, int) or not NOSLIP_RANGE[0] <= v <= NOSLIP_RANGE[1]:
                     raise ConfigError(f"{where}.solver.noslip_iterations: expected an integer in "
                                       f"{NOSLIP_RANGE[0]}-{NOSLIP_RANGE[1]}, got {v!r}")
                 noslip = v
+            if "noslip_tolerance" in pairs:
+                noslip_tolerance = _number(f"{where}.solver.noslip_tolerance", pairs["noslip_tolerance"],
+                                           NOSLIP_TOLERANCE_RANGE)
             continue
         if set_name == "gripper":
             if not isinstance(pairs, Mapping) or set(pairs) - {"drive_inertia_kg", "pad_edge_radius_m", "source"}:
@@ -326,13 +341,13 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
                                       "contact_dmax, contact_width_m or source")
             current = replace(current, **{field_name: pair})
         out[set_name] = current
-    return CellMaterials(out, inertia, noslip, edge_radius)
+    return CellMaterials(out, inertia, noslip, edge_radius, noslip_tolerance)
 
 
 def cell_digest(cell: CellMaterials | None = None) -> str:
     """A fingerprint of every number the materials put into the compiled cell
     (each pair's friction, edge patch, solref and solimp per object set, the
-    drive's inertia, the noslip iterations, a pad edge radius; not the sources' prose). It is part
+    drive's inertia, the noslip iterations and tolerance, a pad edge radius; not the sources' prose). It is part
     of each simulated episode's identity, so results of one cell are never
     resumed into, or taken for, another's: the default cell changed on
     2026-12-15, and a results directory written before then is refused."""
@@ -341,6 +356,8 @@ def cell_digest(cell: CellMaterials | None = None) -> str:
                                   "noslip_iterations": cell.noslip_iterations}
     if cell.pad_edge_radius_m:  # square pad edges are the cell as it was before the radius could be set
         numbers["pad_edge_radius_m"] = cell.pad_edge_radius_m
+    if cell.noslip_tolerance is not None:  # likewise MuJoCo's own tolerance
+        numbers["noslip_tolerance"] = cell.noslip_tolerance
     for name in sorted(cell.sets):
         for pair_class in PAIR_CLASSES:
             pair = cell.sets[name].pair(pair_class)

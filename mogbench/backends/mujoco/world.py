@@ -115,11 +115,13 @@ def object_colours(objects: Sequence[SceneObject | ObjectState]) -> dict[int, tu
     return {i: PALETTE[c] for i, c in colour_of.items()}
 
 
-def configure_options(spec: mujoco.MjSpec, noslip_iterations: int = NOSLIP_ITERATIONS) -> None:
+def configure_options(spec: mujoco.MjSpec, noslip_iterations: int = NOSLIP_ITERATIONS,
+                      noslip_tolerance: float | None = None) -> None:
     """Solver settings under which object friction decides what is held
     (checked in tests/test_mujoco_friction.py): elliptic cones with
     impratio 10, 2 ms steps, Newton, multi-contact (on by default in MuJoCo
-    >= 3.3), and sleeping for the resting clutter."""
+    >= 3.3), and sleeping for the resting clutter. ``noslip_tolerance``:
+    None keeps MuJoCo's."""
     opt = spec.option
     opt.timestep = TIMESTEP
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -134,6 +136,8 @@ def configure_options(spec: mujoco.MjSpec, noslip_iterations: int = NOSLIP_ITERA
     # pass re-solves the friction forces without that regularisation,
     # inside the same friction cones, so Coulomb's limit is unchanged.
     opt.noslip_iterations = noslip_iterations
+    if noslip_tolerance is not None:
+        opt.noslip_tolerance = noslip_tolerance
     opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
 
@@ -388,7 +392,7 @@ def build_spec(
     else:
         spec = mujoco.MjSpec()
     spec.modelname = "mogbench_cell"
-    configure_options(spec, cell.noslip_iterations)
+    configure_options(spec, cell.noslip_iterations, cell.noslip_tolerance)
     add_camera_and_lights(spec)
     add_table_and_box(spec, material.object_table)
     add_prisms(spec, scene.objects, material.object_object)
