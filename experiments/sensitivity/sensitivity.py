@@ -72,6 +72,8 @@ COMBINED = {
     "pad edges rounded 2 mm": "experiments/cells/pad-edges-2mm.toml",
     "real overlaps (impedance width 0.1 mm, object-object dmax 0.9975)": "experiments/cells/real-overlap.toml",
     "1 mm cell (impedance width 1 mm, object-object dmax 0.995)": "experiments/cells/impedance-width-1mm.toml",
+    "noslip pass converged (tolerance 1e-8, 200 iterations)": "experiments/cells/noslip-converged.toml",
+    "noslip tolerance 1e-8 (50 iterations)": "experiments/cells/noslip-tolerance-1e-8.toml",
 }
 """Beyond half and double, read from their materials files: the cell before
 2026-12-15 (contacts twice as soft, an unconverged noslip pass; docs/mujoco.md,
@@ -79,7 +81,10 @@ COMBINED = {
 instead of square (a radius of 0 has no half or double; docs/mujoco.md, "The
 pads' edges"), contacts that sink as far as a real taped edge does (the default
 since 2026-12-23, so that file is the defaults in today's cell) and the cell
-before that ("Why the default changed (2026-12-23)")."""
+before that ("Why the default changed (2026-12-23)"), and the noslip pass run
+to convergence instead of stopping at MuJoCo's tolerance (not a physical
+parameter, so it has no half or double; docs/mujoco.md, "Rows that fold while
+carried")."""
 
 
 def toml_of(doc: dict) -> str:
