@@ -4,7 +4,7 @@ the contacts MuJoCo built during a real grasp; bad materials are refused."""
 
 import json
 import math
-from pathlib import Path
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -18,6 +18,7 @@ from mogbench.backends.mujoco.watcher import Periodic, PickWatcher
 from mogbench.backends.mujoco.world import PAD_EDGE_GEOMS, present
 from mogbench.errors import ConfigError
 from mogbench.grasp import Grasp
+from mogbench.paths import EXPERIMENTS_DIR
 from mogbench.scene.format import Scene, SceneObject
 
 CX, CY = 0.05, 0.05
@@ -56,8 +57,6 @@ def contacts_by_class(b: MujocoBackend) -> dict[str, set[tuple]]:
 @pytest.mark.parametrize("object_set,pad_edge_radius_m", [("frictional", 0.0), ("low-friction", 0.0),
                                                           ("frictional", 0.002)])
 def test_each_pair_class_uses_its_own_material_during_a_grasp(object_set, pad_edge_radius_m):
-    from dataclasses import replace
-
     scene = Scene((square(0, CX - 0.015), square(1, CX + 0.015)))
     cell = replace(materials.DEFAULT_CELL_MATERIALS, pad_edge_radius_m=pad_edge_radius_m)
     b = MujocoBackend(object_set=object_set, uncertainty=Uncertainty.none(), materials_table=cell)
@@ -187,8 +186,6 @@ def test_bad_materials_are_refused_naming_the_field(doc, field):
 
 
 def test_a_pad_edge_radius_is_its_own_cell_and_square_edges_are_the_cell_as_before(tmp_path):
-    from dataclasses import replace
-
     f = tmp_path / "rounded.toml"
     f.write_text('[materials.gripper]\npad_edge_radius_m = 0.0015\nsource = "radius gauge, 2026-12-18"\n')
     cell = materials.load_materials(f)
@@ -210,8 +207,6 @@ def test_a_pad_edge_radius_is_its_own_cell_and_square_edges_are_the_cell_as_befo
 
 
 def test_a_noslip_tolerance_reaches_mujoco_and_is_its_own_cell(tmp_path):
-    from dataclasses import replace
-
     f = tmp_path / "converged.toml"
     f.write_text("[materials.solver]\nnoslip_iterations = 400\nnoslip_tolerance = 1e-10\n")
     cell = materials.load_materials(f)
@@ -225,7 +220,7 @@ def test_a_noslip_tolerance_reaches_mujoco_and_is_its_own_cell(tmp_path):
     # another tolerance is another cell; none set is the default's digest as it was before the tolerance
     # could be set (the committed CI baseline's), so the results written since remain this cell's
     assert materials.cell_digest(cell) != materials.cell_digest(replace(cell, noslip_tolerance=None))
-    baseline = json.loads((Path(__file__).parents[1] / "experiments" / "ci_baseline.json").read_text())
+    baseline = json.loads((EXPERIMENTS_DIR / "ci_baseline.json").read_text())
     assert materials.cell_digest() == baseline["cell"]
 
 
@@ -235,13 +230,11 @@ def test_a_row_held_near_its_fold_bound_is_carried_only_with_the_noslip_pass_con
     vertex-to-face row of three pentagons still creep: lifted whole, it folds
     in transit (3.5 s after the jaws closed) and its prisms fall short of the box.
     Converged (experiments/cells/noslip-converged.toml), the same draw is delivered whole."""
-    from dataclasses import replace
-
     from mogbench.validation.bench import row_trial
     from mogbench.validation.trials import run_trials
 
     t = row_trial("vertex-to-face 5-gon k=3", 19)
-    cell = Path(__file__).parents[1] / "experiments" / "cells" / "noslip-converged.toml"
+    cell = EXPERIMENTS_DIR / "cells" / "noslip-converged.toml"
     default, converged = run_trials([t, replace(t, materials=str(cell))], 2)
     assert default["lifted"] == 3 and default["delivered"] < 3
     assert default["left_table_by_cause"].get("dropped while carried", 0) >= 1
