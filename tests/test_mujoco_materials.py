@@ -216,29 +216,40 @@ def test_a_noslip_tolerance_reaches_mujoco_and_is_its_own_cell(tmp_path):
     assert (b.model.opt.noslip_iterations, b.model.opt.noslip_tolerance) == (400, 1e-10)
     default = MujocoBackend(uncertainty=Uncertainty.none())
     default.reset(Scene((square(0, CX),)), np.random.default_rng(0))
-    assert default.model.opt.noslip_tolerance == mujoco.MjOption().noslip_tolerance  # MuJoCo's own
-    # another tolerance is another cell; none set is the default's digest as it was before the tolerance
-    # could be set (the committed CI baseline's), so the results written since remain this cell's
-    assert materials.cell_digest(cell) != materials.cell_digest(replace(cell, noslip_tolerance=None))
+    assert default.model.opt.noslip_tolerance == materials.NOSLIP_TOLERANCE != mujoco.MjOption().noslip_tolerance
+    # another tolerance is another cell, and the default is the committed CI baseline's
+    assert materials.cell_digest(cell) != materials.cell_digest(replace(cell, noslip_tolerance=1e-8))
     baseline = json.loads((EXPERIMENTS_DIR / "ci_baseline.json").read_text())
     assert materials.cell_digest() == baseline["cell"]
 
 
+def test_the_cell_before_the_converged_noslip_pass_keeps_its_digest():
+    """MuJoCo's own tolerance (the cell until 2026-12-25) is left out of the
+    digest, so experiments/cells/noslip-tolerance-1e-6.toml is that cell: its
+    results, kept as history, can be resumed and compared under the file."""
+    earlier = materials.load_materials(EXPERIMENTS_DIR / "cells" / "noslip-tolerance-1e-6.toml")
+    assert earlier.noslip_tolerance == materials.MUJOCO_NOSLIP_TOLERANCE == mujoco.MjOption().noslip_tolerance
+    assert earlier == replace(materials.DEFAULT_CELL_MATERIALS, noslip_tolerance=1e-6)
+    kept = json.loads((EXPERIMENTS_DIR / "results" / "table2_noslip_1e-6" / "mognet" / "summary.json").read_text())["options"]
+    assert materials.cell_digest(earlier) == kept["cell"] != materials.cell_digest()
+
+
 @pytest.mark.slow
 def test_a_row_held_near_its_fold_bound_is_carried_only_with_the_noslip_pass_converged():
-    """At MuJoCo's tolerance the noslip pass stops while the hinges of this
-    vertex-to-face row of three pentagons still creep: lifted whole, it folds
-    in transit (3.5 s after the jaws closed) and its prisms fall short of the box.
-    Converged (experiments/cells/noslip-converged.toml), the same draw is delivered whole."""
+    """At MuJoCo's tolerance (the cell until 2026-12-25) the noslip pass stops
+    while the hinges of this vertex-to-face row of three pentagons still creep:
+    lifted whole, it folds in transit (3.5 s after the jaws closed) and its
+    prisms fall short of the box. In the default cell (tolerance 1e-8) the same
+    draw is delivered whole."""
     from mogbench.validation.bench import row_trial
     from mogbench.validation.trials import run_trials
 
     t = row_trial("vertex-to-face 5-gon k=3", 19)
-    cell = EXPERIMENTS_DIR / "cells" / "noslip-converged.toml"
-    default, converged = run_trials([t, replace(t, materials=str(cell))], 2)
-    assert default["lifted"] == 3 and default["delivered"] < 3
-    assert default["left_table_by_cause"].get("dropped while carried", 0) >= 1
-    assert converged["lifted"] == 3 and converged["delivered"] == 3 and converged["left_table"] == 0
+    earlier = EXPERIMENTS_DIR / "cells" / "noslip-tolerance-1e-6.toml"
+    unconverged, default = run_trials([replace(t, materials=str(earlier)), t], 2)
+    assert unconverged["lifted"] == 3 and unconverged["delivered"] < 3
+    assert unconverged["left_table_by_cause"].get("dropped while carried", 0) >= 1
+    assert default["lifted"] == 3 and default["delivered"] == 3 and default["left_table"] == 0
 
 
 def test_a_materials_file_that_is_not_toml_is_refused(tmp_path):

@@ -217,13 +217,22 @@ exact 7-gon row turns 0.5 deg and is delivered), and the pass stops early at
 MuJoCo's noslip_tolerance when it converges sooner."""
 NOSLIP_RANGE = (0, 1000)
 NOSLIP_TOLERANCE_RANGE = (1e-15, 1e-3)
-"""The noslip pass's stopping tolerance, when a materials file sets one
-(``[materials.solver] noslip_tolerance``; None: MuJoCo's default, 1e-6).
-The pass stops when an iteration improves its cost by less than this
-(relative), which can be before the rolling dimensions of a long chain of
-vertex contacts have converged: rows held in the default cell creep about
-their hinges until they fold, seconds after the grip closed, whatever the
-arm does meanwhile (docs/mujoco.md, "Rows that fold while carried")."""
+MUJOCO_NOSLIP_TOLERANCE = 1e-6
+"""MuJoCo's own stopping tolerance for the noslip pass: the cell's until 2026-12-25
+(``experiments/cells/noslip-tolerance-1e-6.toml`` is that cell, digest and all)."""
+NOSLIP_TOLERANCE = 1e-8
+"""The noslip pass's stopping tolerance (``[materials.solver] noslip_tolerance``;
+docs/mujoco.md, "The converged noslip pass"). The pass stops when an iteration
+improves its cost by less than this (relative). At MuJoCo's 1e-6 it stopped
+before the rolling dimensions of a long chain of vertex contacts had
+converged: rows held in that cell crept about their hinges and folded
+seconds after the grip closed, whatever the arm did meanwhile (7 of the rows
+``bench holds`` carries; docs/mujoco.md, "Rows that fold while carried").
+At 1e-8, with the same 50 iterations, 6 of those 7 are delivered; the pass
+then runs more of its iterations on every held step, which costs 20-45 % of
+``bench sim``'s speed (docs/mujoco.md, "What a converged noslip pass costs").
+Static rolling resistance does not creep, so this is convergence, not a
+physical parameter."""
 
 PAD_EDGE_RADIUS_M = 0.0
 """Radius of the pads' vertical edges, at the sides of the 22 mm band [m]
@@ -251,8 +260,7 @@ class CellMaterials:
     drive_inertia_kg: float = DRIVE_INERTIA_KG
     noslip_iterations: int = NOSLIP_ITERATIONS
     pad_edge_radius_m: float = PAD_EDGE_RADIUS_M
-    noslip_tolerance: float | None = None
-    """None: MuJoCo's own (NOSLIP_TOLERANCE_RANGE)."""
+    noslip_tolerance: float = NOSLIP_TOLERANCE
 
 
 DEFAULT_CELL_MATERIALS = CellMaterials(DEFAULT_MATERIALS)
@@ -279,7 +287,7 @@ def with_overrides(doc: Mapping, where: str = "materials") -> CellMaterials:
     out = dict(DEFAULT_MATERIALS)
     inertia = DRIVE_INERTIA_KG
     noslip = NOSLIP_ITERATIONS
-    noslip_tolerance = None
+    noslip_tolerance = NOSLIP_TOLERANCE
     edge_radius = PAD_EDGE_RADIUS_M
     for set_name, pairs in doc.items():
         if set_name == "solver":
@@ -350,13 +358,14 @@ def cell_digest(cell: CellMaterials | None = None) -> str:
     drive's inertia, the noslip iterations and tolerance, a pad edge radius; not the sources' prose). It is part
     of each simulated episode's identity, so results of one cell are never
     resumed into, or taken for, another's: the default cell changed on
-    2026-12-15, and a results directory written before then is refused."""
+    2026-12-15, 2026-12-23 and 2026-12-25, and a results directory written
+    before a change is refused."""
     cell = cell or DEFAULT_CELL_MATERIALS
     numbers: dict[str, object] = {"drive_inertia_kg": cell.drive_inertia_kg,
                                   "noslip_iterations": cell.noslip_iterations}
     if cell.pad_edge_radius_m:  # square pad edges are the cell as it was before the radius could be set
         numbers["pad_edge_radius_m"] = cell.pad_edge_radius_m
-    if cell.noslip_tolerance is not None:  # likewise MuJoCo's own tolerance
+    if cell.noslip_tolerance != MUJOCO_NOSLIP_TOLERANCE:  # MuJoCo's own is the cell before it could be set
         numbers["noslip_tolerance"] = cell.noslip_tolerance
     for name in sorted(cell.sets):
         for pair_class in PAIR_CLASSES:

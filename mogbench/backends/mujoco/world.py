@@ -36,6 +36,7 @@ off the table at metres per second (six such events of a Table II run,
 replayed with 1 ms steps: five became ordinary grasps or misses, one
 remained). The empty-handed transit and descent keep 2 ms."""
 NOSLIP_ITERATIONS = materials.NOSLIP_ITERATIONS
+NOSLIP_TOLERANCE = materials.NOSLIP_TOLERANCE
 
 # Table top: z = 0, covering the camera view, the robot base and the box.
 TABLE_X = (-0.75, 0.75)
@@ -116,12 +117,11 @@ def object_colours(objects: Sequence[SceneObject | ObjectState]) -> dict[int, tu
 
 
 def configure_options(spec: mujoco.MjSpec, noslip_iterations: int = NOSLIP_ITERATIONS,
-                      noslip_tolerance: float | None = None) -> None:
+                      noslip_tolerance: float = NOSLIP_TOLERANCE) -> None:
     """Solver settings under which object friction decides what is held
     (checked in tests/test_mujoco_friction.py): elliptic cones with
     impratio 10, 2 ms steps, Newton, multi-contact (on by default in MuJoCo
-    >= 3.3), and sleeping for the resting clutter. ``noslip_tolerance``:
-    None keeps MuJoCo's."""
+    >= 3.3), and sleeping for the resting clutter."""
     opt = spec.option
     opt.timestep = TIMESTEP
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -136,8 +136,7 @@ def configure_options(spec: mujoco.MjSpec, noslip_iterations: int = NOSLIP_ITERA
     # pass re-solves the friction forces without that regularisation,
     # inside the same friction cones, so Coulomb's limit is unchanged.
     opt.noslip_iterations = noslip_iterations
-    if noslip_tolerance is not None:
-        opt.noslip_tolerance = noslip_tolerance
+    opt.noslip_tolerance = noslip_tolerance
     opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
 
