@@ -230,8 +230,9 @@ def test_the_cell_before_the_converged_noslip_pass_keeps_its_digest():
     earlier = materials.load_materials(EXPERIMENTS_DIR / "cells" / "noslip-tolerance-1e-6.toml")
     assert earlier.noslip_tolerance == materials.MUJOCO_NOSLIP_TOLERANCE == mujoco.MjOption().noslip_tolerance
     assert earlier == replace(materials.DEFAULT_CELL_MATERIALS, noslip_tolerance=1e-6)
-    kept = json.loads((EXPERIMENTS_DIR / "results" / "table2_noslip_1e-6" / "mognet" / "summary.json").read_text())["options"]
-    assert materials.cell_digest(earlier) == kept["cell"] != materials.cell_digest()
+    kept = EXPERIMENTS_DIR / "results" / "table2_noslip_1e-6" / "mognet" / "summary.json"
+    kept_cell = json.loads(kept.read_text())["options"]["cell"]
+    assert materials.cell_digest(earlier) == kept_cell != materials.cell_digest()
 
 
 @pytest.mark.slow
