@@ -164,3 +164,24 @@ def test_config_file_with_cli_override(tmp_path, scenes):
     assert run["options"]["limits"]["max_attempts"] == 3  # the command line wins
     assert run["options"]["uncertainty"]["sigma_x"] == 0.0  # the file's value
     assert len(json.loads((out / "summary.json").read_text())["episodes"]) == 3
+
+
+def test_table_labels_tell_apart_two_runs_of_one_method_in_directories_of_the_same_name(tmp_path, scenes):
+    a, b = tmp_path / "a" / "run", tmp_path / "b" / "run"
+    _toy_run(a, scenes)
+    _toy_run(b, scenes, "--sigma-x", "0.005")
+    # without a label both runs are "toy@run": which is the reference is ambiguous, and refused
+    p = mogbench("table", a, b, "--paired", "--reference", "toy@run", check=False)
+    assert p.returncode == 2 and "--label" in p.stderr
+    t = mogbench("table", a, b, "--label", f"noisy={b}", "--paired", "--no-paper", "--reference", "toy@run").stdout
+    assert "Toy (run)" in t and "Toy (noisy)" in t
+    assert "| Toy [run] − Toy | PPH | 3 |" in t and "episodes of noisy are" in t
+    doc = json.loads(mogbench("table", a, b, "--label", f"noisy={b}", "--format", "json").stdout)
+    assert [(r["name"], r["run"]) for r in doc] == [("run", str(a)), ("noisy", str(b))]
+    for label, message in ((f"noisy{b}", "expected NAME=RUN_DIR"), (f"a@b={b}", "may not contain '@'"),
+                           (f"x={tmp_path / 'c'}", "is not one of the results directories given"),
+                           (f"x={tmp_path}", "holds 2 of the runs given"), (f"run={b}", "already named 'run'")):
+        p = mogbench("table", a, b, "--label", label, check=False)
+        assert p.returncode == 2 and message in p.stderr, (label, p.stderr)
+    p = mogbench("table", a, b, "--label", f"x={b}", "--label", f"y={b}", check=False)
+    assert p.returncode == 2 and "already labelled 'x'" in p.stderr

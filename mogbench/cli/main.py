@@ -37,6 +37,7 @@ COMMANDS = (
     "repeatability",
     "curves",
     "trainplus",
+    "dataset",
 )
 
 

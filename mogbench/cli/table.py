@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
+from mogbench.errors import ResultsError
 from mogbench.harness.paired import REFERENCE
 
 HELP = "print Table II from saved results directories"
@@ -21,14 +23,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "rate; paired t and bootstrap 95%% CIs) and the orderings (markdown and json)")
     p.add_argument("--reference", default=REFERENCE, metavar="METHOD",
                    help="with --paired: the method every other is compared with (default mognet); a method's "
-                   "second and later runs are named METHOD@RUN_DIR_NAME")
+                   "second and later runs are named METHOD@RUN_DIR_NAME (or METHOD@NAME, with --label)")
+    p.add_argument("--label", action="append", default=[], metavar="NAME=RUN_DIR",
+                   help="show the results directory RUN_DIR (one of those given, or one run inside one) as NAME "
+                   "instead of its directory name, in the rows and in --reference METHOD@NAME: two runs of one "
+                   "method in directories of the same name (e.g. runs/table2/mognet and "
+                   "runs/table2_perception/mognet) can then be paired; repeatable")
 
 
 def run(args: argparse.Namespace) -> int:
     import csv
     import json
     import sys
-    from pathlib import Path
 
     from mogbench.harness.metrics import METRICS
     from mogbench.harness.results import find_summaries, load_summary
@@ -36,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     paths = [p for run_dir in args.runs for p in find_summaries(Path(run_dir))]
     summaries = [load_summary(p) for p in paths]
-    names = [p.name for p in paths]
+    names = run_names(paths, args.label)
     if args.score_as:
         summaries = [_scored_as(p, s, args.score_as) for p, s in zip(paths, summaries)]
     if any(s.get("protocol") for s in summaries):  # MOGB protocol runs (docs/protocols.md): a table per protocol
@@ -45,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
         print(table_markdown(summaries, with_paper=not args.no_paper, run_names=names))
         from mogbench.harness.table import same_episodes
 
-        repeats = same_episodes(summaries, [str(p) for p in paths])
+        shown = [str(p) if n == p.name else n for p, n in zip(paths, names)]  # a path unless labelled
+        repeats = same_episodes(summaries, shown)
         if repeats:
             print("\nRuns of the same method (episode record digests):\n" + "\n".join(repeats))
         if args.paired:
@@ -54,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
 
             print("\n" + paired_block(distinct(summaries, names, args.reference), args.reference))
     elif args.format == "json":
-        doc: object = [{"run": str(p), "method": s["method"], "metrics": s["metrics"]}
-                       for p, s in zip(paths, summaries)]
+        doc: object = [{"run": str(p), "name": n, "method": s["method"], "metrics": s["metrics"]}
+                       for p, n, s in zip(paths, names, summaries)]
         if args.paired:
             from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_json
@@ -70,9 +77,39 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_names(paths: list[Path], labels: list[str]) -> list[str]:
+    """Each results directory's name in the tables: its directory name, or the NAME of a ``--label
+    NAME=RUN_DIR`` that names it. A label is refused unless it names exactly one of ``paths``, names it once,
+    and is not the name of another run of the table (which would make METHOD@NAME ambiguous)."""
+    names = [p.name for p in paths]
+    where = {Path(p).resolve(): k for k, p in enumerate(paths)}
+    given: dict[int, str] = {}
+    for text in labels:
+        name, eq, run_dir = text.partition("=")
+        name = name.strip()
+        if not eq or not name or not run_dir:
+            raise ResultsError(f"--label {text!r}: expected NAME=RUN_DIR")
+        if "@" in name or "/" in name:
+            raise ResultsError(f"--label {text!r}: NAME may not contain '@' or '/' (METHOD@NAME names the run)")
+        k = where.get(Path(run_dir).resolve())
+        if k is None:
+            inside = [str(p) for p in paths if Path(run_dir).resolve() in Path(p).resolve().parents]
+            if inside:
+                raise ResultsError(f"--label {text!r}: {run_dir} holds {len(inside)} of the runs given "
+                                   f"({', '.join(inside)}); label one of them")
+            raise ResultsError(f"--label {text!r}: {run_dir} is not one of the results directories given")
+        if k in given:
+            raise ResultsError(f"--label {text!r}: {paths[k]} is already labelled {given[k]!r}")
+        given[k] = name
+    for k, name in given.items():
+        if name in [n for j, n in enumerate(names) if j != k and j not in given] or list(given.values()).count(name) > 1:
+            raise ResultsError(f"--label {name}={paths[k]}: another run of this table is already named {name!r}")
+        names[k] = name
+    return names
+
+
 def _scored_as(path, summary: dict, protocol: str) -> dict:  # noqa: ANN001
     """A decluttering run's summary with a protocol's part computed from its episode files."""
-    from mogbench.errors import ResultsError
     from mogbench.harness.protocol_results import protocol_summary
     from mogbench.harness.protocols import Protocol
     from mogbench.harness.results import load_episode_doc
