@@ -63,6 +63,7 @@ PARAMETERS = {
     "contact softness 1-dmax": lambda f: contact_scaled(softness_factor=f),
     "contact impedance width": lambda f: contact_scaled(width_factor=f),
     "noslip iterations": lambda f: {"solver": {"noslip_iterations": round(M.NOSLIP_ITERATIONS * f)}},
+    "noslip tolerance": lambda f: {"solver": {"noslip_tolerance": M.NOSLIP_TOLERANCE * f}},
 }
 FACTORS = (0.5, 2.0)
 SOFT_CONTACT_CELL = "experiments/cells/soft-contacts.toml"
@@ -74,6 +75,7 @@ COMBINED = {
     "1 mm cell (impedance width 1 mm, object-object dmax 0.995)": "experiments/cells/impedance-width-1mm.toml",
     "noslip pass converged (tolerance 1e-8, 200 iterations)": "experiments/cells/noslip-converged.toml",
     "noslip tolerance 1e-8 (50 iterations)": "experiments/cells/noslip-tolerance-1e-8.toml",
+    "cell of 2026-12-23 (noslip tolerance 1e-6)": "experiments/cells/noslip-tolerance-1e-6.toml",
 }
 """Beyond half and double, read from their materials files: the cell before
 2026-12-15 (contacts twice as soft, an unconverged noslip pass; docs/mujoco.md,
@@ -84,7 +86,8 @@ since 2026-12-23, so that file is the defaults in today's cell) and the cell
 before that ("Why the default changed (2026-12-23)"), and the noslip pass run
 to convergence instead of stopping at MuJoCo's tolerance (not a physical
 parameter, so it has no half or double; docs/mujoco.md, "Rows that fold while
-carried")."""
+carried"); since that is the default, the file of the cell before it is
+the row that shows what the change did)."""
 
 
 def toml_of(doc: dict) -> str:
