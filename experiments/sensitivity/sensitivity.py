@@ -76,6 +76,7 @@ COMBINED = {
     "noslip pass converged (tolerance 1e-8, 200 iterations)": "experiments/cells/noslip-converged.toml",
     "noslip tolerance 1e-8 (50 iterations)": "experiments/cells/noslip-tolerance-1e-8.toml",
     "cell of 2026-12-23 (noslip tolerance 1e-6)": "experiments/cells/noslip-tolerance-1e-6.toml",
+    "noslip tolerance 1e-7 (50 iterations)": "experiments/cells/noslip-tolerance-1e-7.toml",
 }
 """Beyond half and double, read from their materials files: the cell before
 2026-12-15 (contacts twice as soft, an unconverged noslip pass; docs/mujoco.md,
