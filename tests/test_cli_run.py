@@ -185,3 +185,5 @@ def test_table_labels_tell_apart_two_runs_of_one_method_in_directories_of_the_sa
         assert p.returncode == 2 and message in p.stderr, (label, p.stderr)
     p = mogbench("table", a, b, "--label", f"x={b}", "--label", f"y={b}", check=False)
     assert p.returncode == 2 and "already labelled 'x'" in p.stderr
+    p = mogbench("table", a, b, "--label", f"x={a}", "--label", f"x={b}", check=False)
+    assert p.returncode == 2 and "already named 'x'" in p.stderr

@@ -101,11 +101,11 @@ def run_names(paths: list[Path], labels: list[str]) -> list[str]:
         if k in given:
             raise ResultsError(f"--label {text!r}: {paths[k]} is already labelled {given[k]!r}")
         given[k] = name
+    final = [given.get(k, n) for k, n in enumerate(names)]
     for k, name in given.items():
-        if name in [n for j, n in enumerate(names) if j != k and j not in given] or list(given.values()).count(name) > 1:
+        if final.count(name) > 1:
             raise ResultsError(f"--label {name}={paths[k]}: another run of this table is already named {name!r}")
-        names[k] = name
-    return names
+    return final
 
 
 def _scored_as(path, summary: dict, protocol: str) -> dict:  # noqa: ANN001
