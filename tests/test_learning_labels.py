@@ -35,7 +35,7 @@ def test_each_group_size_counts_its_own_samples():
 
 
 def test_a_label_above_its_group_size_or_a_short_offset_is_refused():
-    with pytest.raises(DatasetError, match="d: sample 1 is labelled 3 delivered of a group of 2"):
+    with pytest.raises(DatasetError, match=r"d: sample 1 has label 3 outside 0\.\.2 \(its group size\)"):
         labels_by_group_size(_cols([3, 2], [3, 3]), "d")
     with pytest.raises(DatasetError, match="3 labels but 2 groups"):
         labels_by_group_size({"group_offset": np.array([0, 2, 4]), "label": np.array([1, 1, 1])})

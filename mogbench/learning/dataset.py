@@ -165,14 +165,7 @@ def validate_columns(cols: dict[str, np.ndarray], source: str) -> None:
         raise DatasetError(f"{source}: 'group_offset' does not index 'obj_id' (every group needs an object)")
     if vo.shape != (o + 1,) or vo[0] != 0 or vo[-1] != v or np.any(np.diff(vo) < 3):
         raise DatasetError(f"{source}: 'vert_offset' does not index 'vertices' (every polygon needs 3 vertices)")
-    raw = cols["label"]
-    # a NaN or fractional label would otherwise be cast silently (NaN to a huge negative, 1.5 to 1)
-    if not (raw.dtype.kind in "iu" or (raw.dtype.kind == "f" and np.all(raw == np.round(raw)))):
-        raise DatasetError(f"{source}: column 'label' must hold whole numbers of objects (dtype {raw.dtype})")
-    lab, size = raw.astype(int), np.diff(go)
-    if np.any(lab < 0) or np.any(lab > size):
-        bad = int(np.flatnonzero((lab < 0) | (lab > size))[0])
-        raise DatasetError(f"{source}: sample {bad} has label {lab[bad]} outside 0..{size[bad]} (its group size)")
+    check_labels(cols["label"], go, source)
     if not (np.isfinite(cols["grasp"]).all() and np.isfinite(cols["vertices"]).all()):
         raise DatasetError(f"{source}: non-finite grasp or vertex coordinates")
     present = [k for k in CONTEXT_COLUMNS if k in cols]
@@ -187,6 +180,20 @@ def validate_columns(cols: dict[str, np.ndarray], source: str) -> None:
             raise DatasetError(f"{source}: 'ctx_vert_offset' does not index 'ctx_vertices'")
         if cols["ctx_vertices"].shape != (w, 2) or not np.isfinite(cols["ctx_vertices"]).all():
             raise DatasetError(f"{source}: 'ctx_vertices' must be finite (W, 2)")
+
+
+def check_labels(label: np.ndarray, group_offset: np.ndarray, source: str) -> None:
+    """One label per group, each a whole number of objects from 0 to its group's size."""
+    size = np.diff(group_offset)
+    if len(label) != len(size):
+        raise DatasetError(f"{source}: {len(label)} labels but {len(size)} groups (group_offset)")
+    # a NaN or fractional label would otherwise be cast silently (NaN to a huge negative, 1.5 to 1)
+    if not (label.dtype.kind in "iu" or (label.dtype.kind == "f" and np.all(label == np.round(label)))):
+        raise DatasetError(f"{source}: column 'label' must hold whole numbers of objects (dtype {label.dtype})")
+    lab = label.astype(int)
+    if np.any(lab < 0) or np.any(lab > size):
+        bad = int(np.flatnonzero((lab < 0) | (lab > size))[0])
+        raise DatasetError(f"{source}: sample {bad} has label {lab[bad]} outside 0..{size[bad]} (its group size)")
 
 
 def load_columns(path: Path) -> dict[str, np.ndarray]:

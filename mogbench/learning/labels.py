@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mogbench.errors import DatasetError
+from mogbench.learning.dataset import check_labels
 
 
 @dataclass(frozen=True)
@@ -35,15 +35,11 @@ class GroupSizeLabels:
 
 
 def labels_by_group_size(cols: dict[str, np.ndarray], source: str = "dataset") -> tuple[GroupSizeLabels, ...]:
-    """One entry per group size present, ascending. ``source`` names the dataset in errors."""
-    size = np.diff(np.asarray(cols["group_offset"], dtype=np.int64))
-    label = np.asarray(cols["label"], dtype=np.int64)
-    if len(size) != len(label):
-        raise DatasetError(f"{source}: {len(label)} labels but {len(size)} groups (group_offset)")
-    bad = np.flatnonzero((label < 0) | (label > size))
-    if len(bad):
-        s = int(bad[0])
-        raise DatasetError(f"{source}: sample {s} is labelled {label[s]} delivered of a group of {size[s]}")
+    """One entry per group size present, ascending. ``source`` names the dataset in errors; the labels
+    are checked as a dataset's are (``dataset.check_labels``)."""
+    offset, label = np.asarray(cols["group_offset"], dtype=np.int64), np.asarray(cols["label"])
+    check_labels(label, offset, source)
+    size, label = np.diff(offset), label.astype(np.int64)
     out = []
     for k in np.unique(size):
         m = size == k
