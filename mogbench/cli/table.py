@@ -82,7 +82,7 @@ def run_names(paths: list[Path], labels: list[str]) -> list[str]:
     NAME=RUN_DIR`` that names it. A label is refused unless it names exactly one of ``paths``, names it once,
     and is not the name of another run of the table (which would make METHOD@NAME ambiguous)."""
     names = [p.name for p in paths]
-    where = {Path(p).resolve(): k for k, p in enumerate(paths)}
+    where = {p.resolve(): k for k, p in enumerate(paths)}
     given: dict[int, str] = {}
     for text in labels:
         name, eq, run_dir = text.partition("=")
@@ -91,9 +91,10 @@ def run_names(paths: list[Path], labels: list[str]) -> list[str]:
             raise ResultsError(f"--label {text!r}: expected NAME=RUN_DIR")
         if "@" in name or "/" in name:
             raise ResultsError(f"--label {text!r}: NAME may not contain '@' or '/' (METHOD@NAME names the run)")
-        k = where.get(Path(run_dir).resolve())
+        target = Path(run_dir).resolve()
+        k = where.get(target)
         if k is None:
-            inside = [str(p) for p in paths if Path(run_dir).resolve() in Path(p).resolve().parents]
+            inside = [str(p) for p in paths if target in p.resolve().parents]
             if inside:
                 raise ResultsError(f"--label {text!r}: {run_dir} holds {len(inside)} of the runs given "
                                    f"({', '.join(inside)}); label one of them")

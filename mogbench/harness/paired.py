@@ -166,7 +166,9 @@ def distinct(summaries: Sequence[Mapping], run_names: Sequence[str], reference: 
     an error: which run would be the one every method is compared with?"""
     named_method, at, named_run = reference.partition("@")
     keys = [(s["method"], run) for s, run in zip(summaries, run_names, strict=True)]
-    for m, run in sorted({k for k in keys if keys.count(k) > 1}):
+    repeated = sorted({k for k in keys if keys.count(k) > 1})
+    if repeated:
+        m, run = repeated[0]
         raise ResultsError(f"two runs of {m!r} are both named {run!r}, so {m}@{run} names neither: give one "
                            "another name (mogbench table --label NAME=RUN_DIR)")
     out: list[dict] = []
