@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import time
@@ -187,3 +188,28 @@ def test_table_labels_tell_apart_two_runs_of_one_method_in_directories_of_the_sa
     assert p.returncode == 2 and "already labelled 'x'" in p.stderr
     p = mogbench("table", a, b, "--label", f"x={a}", "--label", f"x={b}", check=False)
     assert p.returncode == 2 and "already named 'x'" in p.stderr
+
+
+def test_table_power_gives_the_scenes_each_comparison_needs(tmp_path, scenes):
+    from mogbench.harness.power import detectable_difference, scenes_needed
+
+    a, b = tmp_path / "a" / "run", tmp_path / "b" / "run"
+    _toy_run(a, scenes)
+    _toy_run(b, scenes, "--sigma-x", "0.005")
+    pph = [{e["scene"]: e["picks_per_hour"] for e in json.loads((d / "summary.json").read_text())["episodes"]}
+           for d in (a, b)]
+    diffs = [pph[1][s] - pph[0][s] for s in pph[0]]
+    sd = statistics.stdev(diffs)
+    assert sd > 0  # the noisy run differs scene by scene, so the spread is measured, not the zero case
+    args = ("table", a, b, "--label", f"noisy={b}", "--paired", "--no-paper", "--reference", "toy@noisy")
+    t = mogbench(*args, "--power", "15").stdout
+    assert "Scenes for 80% power (PPH" in t
+    assert (f"| Toy [noisy] − Toy | 3 | {sd:.1f} | {detectable_difference(sd, 3):.1f} | {scenes_needed(15.0, sd)} |"
+            in t), t
+    doc = json.loads(mogbench(*args, "--power", "15", "--format", "json").stdout)
+    (row,) = doc["power"]
+    assert row["scenes_needed"] == scenes_needed(15.0, sd) and row["n"] == 3 and row["effect"] == 15.0
+    p = mogbench("table", a, b, "--label", f"noisy={b}", "--power", "15", check=False)
+    assert p.returncode == 2 and "--power needs --paired" in p.stderr
+    p = mogbench(*args, "--power", "0", check=False)
+    assert p.returncode == 2 and "must be a number > 0" in p.stderr

@@ -24,6 +24,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--reference", default=REFERENCE, metavar="METHOD",
                    help="with --paired: the method every other is compared with (default mognet); a method's "
                    "second and later runs are named METHOD@RUN_DIR_NAME (or METHOD@NAME, with --label)")
+    p.add_argument("--power", type=float, metavar="DIFFERENCE",
+                   help="with --paired: for each comparison, the smallest difference its scenes detect with 80%% "
+                   "power and the scenes a paired t test needs to detect DIFFERENCE (in --power-metric's units), "
+                   "from the comparison's own scene-to-scene spread (docs/results.md, \"How many scenes\")")
+    p.add_argument("--power-metric", default="picks_per_hour", choices=("picks_per_hour", "success_rate"),
+                   help="with --power: the metric (default picks_per_hour; success_rate in points)")
     p.add_argument("--label", action="append", default=[], metavar="NAME=RUN_DIR",
                    help="show the results directory RUN_DIR (one of those given, or one run inside one) as NAME "
                    "instead of its directory name, in the rows and in --reference METHOD@NAME: two runs of one "
@@ -40,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
     from mogbench.harness.results import find_summaries, load_summary
     from mogbench.harness.table import table_markdown
 
+    if args.power is not None and not args.paired:
+        raise ResultsError("--power needs --paired: it is computed from the paired comparisons")
     paths = [p for run_dir in args.runs for p in find_summaries(Path(run_dir))]
     summaries = [load_summary(p) for p in paths]
     names = run_names(paths, args.label)
@@ -60,6 +68,11 @@ def run(args: argparse.Namespace) -> int:
             from mogbench.harness.table import paired_block
 
             print("\n" + paired_block(distinct(summaries, names, args.reference), args.reference))
+            if args.power is not None:
+                from mogbench.harness.table import power_block
+
+                print("\n" + power_block(distinct(summaries, names, args.reference), args.reference, args.power,
+                                         args.power_metric))
     elif args.format == "json":
         doc: object = [{"run": str(p), "name": n, "method": s["method"], "metrics": s["metrics"]}
                        for p, n, s in zip(paths, names, summaries)]
@@ -68,6 +81,11 @@ def run(args: argparse.Namespace) -> int:
             from mogbench.harness.table import paired_json
 
             doc = {"runs": doc, **paired_json(distinct(summaries, names, args.reference), args.reference)}
+            if args.power is not None:
+                from mogbench.harness.table import power_json
+
+                doc["power"] = power_json(distinct(summaries, names, args.reference), args.reference, args.power,
+                                          args.power_metric)
         print(json.dumps(doc, indent=1))
     else:
         w = csv.writer(sys.stdout, lineterminator="\n")

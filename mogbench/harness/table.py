@@ -79,6 +79,32 @@ def paired_json(summaries: Sequence[Mapping], reference: str = REFERENCE) -> dic
     return out
 
 
+def power_block(summaries: Sequence[Mapping], reference: str, effect: float, metric: str = "picks_per_hour") -> str:
+    """For each comparison of ``paired_block`` in ``metric``: the scenes its runs have, the spread of its
+    per-scene differences, the smallest difference those scenes detect and the scenes ``effect`` needs
+    (``harness.power``; 80 % power, two-sided 5 %)."""
+    from mogbench.harness.paired import METRIC_NAMES, paired_table
+    from mogbench.harness.power import ALPHA, POWER, scenes_for_power
+
+    ss = _in_table_order(summaries)
+    labels = {s["method"]: s.get("label", s["method"]) for s in ss}
+    rows = scenes_for_power(paired_table(ss, reference, [metric]), effect)
+    name = METRIC_NAMES[metric]
+    lines = [f"Scenes for {POWER:.0%} power ({name}; paired t, two-sided {ALPHA:.0%}; from each comparison's "
+             "scene-to-scene standard deviation, itself an estimate from these scenes):", "",
+             f"| comparison | n | sd of the differences | smallest difference n scenes detect | scenes to detect "
+             f"{effect:g} |", "|---|---|---|---|---|"]
+    lines += [f"| {labels[r.a]} − {labels[r.b]} | {r.n} | {r.sd:.1f} | {r.detectable:.1f} | {r.needed} |" for r in rows]
+    return "\n".join(lines)
+
+
+def power_json(summaries: Sequence[Mapping], reference: str, effect: float, metric: str = "picks_per_hour") -> list:
+    from mogbench.harness.paired import paired_table
+    from mogbench.harness.power import scenes_for_power
+
+    return [r.to_json() for r in scenes_for_power(paired_table(_in_table_order(summaries), reference, [metric]), effect)]
+
+
 def same_episodes(summaries: Sequence[Mapping], run_names: Sequence[str]) -> list[str]:
     """For every method given in more than one run: how many of the first run's episodes each later run
     repeats bit for bit (their record digests agree on the common scenes). Runs of one method on other
