@@ -44,7 +44,9 @@ def test_power_properties():
     assert paired_t_power(-25.0, 40.0, 10) == paired_t_power(25.0, 40.0, 10)  # two-sided
     powers = [paired_t_power(20.0, 40.0, n) for n in range(2, 60)]
     assert all(b > a for a, b in zip(powers, powers[1:]))
-    assert paired_t_power(1.0, 0.0, 5) == 1.0 and paired_t_power(0.0, 0.0, 5) == 0.05
+    assert paired_t_power(1.0, 0.0, 5) == 1.0 and paired_t_power(0.0, 0.0, 5) == 0.0
+    # as harness.paired decides a comparison without spread
+    assert paired_difference([2.0] * 5, [1.0] * 5).excludes_zero and not paired_difference([1.0] * 5, [1.0] * 5).excludes_zero
 
 
 def test_detectable_difference_inverts_power_and_scenes_needed():

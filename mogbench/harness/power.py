@@ -50,8 +50,8 @@ def paired_t_power(effect: float, sd: float, n: int, alpha: float = ALPHA) -> fl
     _check(sd, alpha)
     if n < 2:
         raise ResultsError(f"a paired t test needs at least 2 scenes, got {n}")
-    if sd == 0:  # no spread: any nonzero difference is certain, none is never found
-        return 1.0 if effect != 0 else alpha
+    if sd == 0:  # no spread: harness.paired separates every nonzero difference and never a zero one
+        return 1.0 if effect != 0 else 0.0
     df = n - 1
     nc = abs(effect) * math.sqrt(n) / sd
     t_crit = stats.t.ppf(1 - alpha / 2, df)
