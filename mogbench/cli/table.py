@@ -67,12 +67,12 @@ def run(args: argparse.Namespace) -> int:
             from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_block
 
-            print("\n" + paired_block(distinct(summaries, names, args.reference), args.reference))
+            keyed = distinct(summaries, names, args.reference)
+            print("\n" + paired_block(keyed, args.reference))
             if args.power is not None:
                 from mogbench.harness.table import power_block
 
-                print("\n" + power_block(distinct(summaries, names, args.reference), args.reference, args.power,
-                                         args.power_metric))
+                print("\n" + power_block(keyed, args.reference, args.power, args.power_metric))
     elif args.format == "json":
         doc: object = [{"run": str(p), "name": n, "method": s["method"], "metrics": s["metrics"]}
                        for p, n, s in zip(paths, names, summaries)]
@@ -80,12 +80,12 @@ def run(args: argparse.Namespace) -> int:
             from mogbench.harness.paired import distinct
             from mogbench.harness.table import paired_json
 
-            doc = {"runs": doc, **paired_json(distinct(summaries, names, args.reference), args.reference)}
+            keyed = distinct(summaries, names, args.reference)
+            doc = {"runs": doc, **paired_json(keyed, args.reference)}
             if args.power is not None:
                 from mogbench.harness.table import power_json
 
-                doc["power"] = power_json(distinct(summaries, names, args.reference), args.reference, args.power,
-                                          args.power_metric)
+                doc["power"] = power_json(keyed, args.reference, args.power, args.power_metric)
         print(json.dumps(doc, indent=1))
     else:
         w = csv.writer(sys.stdout, lineterminator="\n")

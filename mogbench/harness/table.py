@@ -79,16 +79,24 @@ def paired_json(summaries: Sequence[Mapping], reference: str = REFERENCE) -> dic
     return out
 
 
+def _power_rows(summaries: Sequence[Mapping], reference: str, effect: float, metric: str) -> tuple[list[Mapping], list]:
+    """The summaries in table order and ``harness.power``'s rows of their paired comparisons in ``metric``."""
+    from mogbench.harness.paired import paired_table
+    from mogbench.harness.power import scenes_for_power
+
+    ss = _in_table_order(summaries)
+    return ss, scenes_for_power(paired_table(ss, reference, [metric]), effect)
+
+
 def power_block(summaries: Sequence[Mapping], reference: str, effect: float, metric: str = "picks_per_hour") -> str:
     """For each comparison of ``paired_block`` in ``metric``: the scenes its runs have, the spread of its
     per-scene differences, the smallest difference those scenes detect and the scenes ``effect`` needs
     (``harness.power``; 80 % power, two-sided 5 %)."""
-    from mogbench.harness.paired import METRIC_NAMES, paired_table
-    from mogbench.harness.power import ALPHA, POWER, scenes_for_power
+    from mogbench.harness.paired import METRIC_NAMES
+    from mogbench.harness.power import ALPHA, POWER
 
-    ss = _in_table_order(summaries)
+    ss, rows = _power_rows(summaries, reference, effect, metric)
     labels = {s["method"]: s.get("label", s["method"]) for s in ss}
-    rows = scenes_for_power(paired_table(ss, reference, [metric]), effect)
     name = METRIC_NAMES[metric]
     lines = [f"Scenes for {POWER:.0%} power ({name}; paired t, two-sided {ALPHA:.0%}; from each comparison's "
              "scene-to-scene standard deviation, itself an estimate from these scenes):", "",
@@ -99,10 +107,7 @@ def power_block(summaries: Sequence[Mapping], reference: str, effect: float, met
 
 
 def power_json(summaries: Sequence[Mapping], reference: str, effect: float, metric: str = "picks_per_hour") -> list:
-    from mogbench.harness.paired import paired_table
-    from mogbench.harness.power import scenes_for_power
-
-    return [r.to_json() for r in scenes_for_power(paired_table(_in_table_order(summaries), reference, [metric]), effect)]
+    return [r.to_json() for r in _power_rows(summaries, reference, effect, metric)[1]]
 
 
 def same_episodes(summaries: Sequence[Mapping], run_names: Sequence[str]) -> list[str]:
